@@ -1,0 +1,427 @@
+//! The dimensionless Hill-type musculotendon unit of Zajac et al. (1986) as Stålbom (2008,
+//! §4.1–4.2) re-derives it: tendon T in series with a muscle M made of a parallel elastic
+//! element PE beside a series elastic element SE and a contractile element CE.
+//!
+//! Lengths λ are in optimal fibre lengths, forces φ in maximum isometric forces. The one
+//! state is λ_CE; λ_SE follows from the force balance of Eq. 3–4 (φ_T = φ_SE + φ_PE).
+
+use crate::curves::{Curve, ForceLength, ForceVelocity, ParallelElastic, SeriesElastic, Tendon};
+use crate::ode::{Integrator, Rhs};
+
+/// The muscle-specific parameters (thesis Table 2; the drop jump uses F_iso = 7000 N).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Parameters {
+    /// F_ISO,Max [N]
+    pub max_isometric_force: f64,
+    /// l_M,opt [m]
+    pub optimal_fiber_length: f64,
+    /// l_T0 [m]
+    pub tendon_slack_length: f64,
+    /// Scale of dλ_CE/dt = v_max · v_CE [1/s]; 1 reproduces the thesis' Eq. 17.
+    pub max_velocity: f64,
+}
+
+impl Parameters {
+    /// λ_T0 = l_T0 / l_M,opt (Appendix, "Interface MS-model to MT model").
+    pub fn tendon_slack(&self) -> f64 {
+        self.tendon_slack_length / self.optimal_fiber_length
+    }
+    /// The shortest MT length [m] at which tendon, SE and CE can all be at or above slack:
+    /// l_T0 + l_Mopt · (λ_SE0 + λ_CEmin). Shorter lengths are refused.
+    pub fn min_mt_length(&self) -> f64 {
+        self.tendon_slack_length
+            + self.optimal_fiber_length * (SeriesElastic::slack_length() + ForceLength::roots().0)
+    }
+}
+
+/// Everything about the unit at one instant, given λ_MT, λ_CE and the activation.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Configuration {
+    pub lambda_mt: f64,
+    pub lambda_ce: f64,
+    pub lambda_se: f64,
+    pub lambda_m: f64,
+    pub lambda_t: f64,
+    /// ε_T, Eq. 15
+    pub tendon_strain: f64,
+    pub phi_t: f64,
+    pub phi_se: f64,
+    pub phi_pe: f64,
+    /// φ_CE = a · φ_CEL · φ_CEV(v_CE), Eq. 11; equals φ_SE unless v_CE is clamped.
+    pub phi_ce: f64,
+    pub phi_cel: f64,
+    /// Dimensionless CE velocity of Eq. 14, inside [−2, 2.5].
+    pub v_ce: f64,
+    /// The force asks for more than the fastest lengthening (the thesis' "rupture").
+    pub rupture: bool,
+    /// Stiffnesses dφ/dλ of tendon, SE and PE at this configuration.
+    pub k_t: f64,
+    pub k_se: f64,
+    pub k_pe: f64,
+}
+
+/// Solves the force balance φ_T(λ_MT − λ_SE − λ_CE) = φ_SE(λ_SE) + φ_PE(λ_SE + λ_CE) for λ_SE
+/// by Newton's method inside a bracket that shrinks with every iterate. The residual is
+/// strictly decreasing near its root, which always exists: at λ_SE = λ_MT − λ_CE − λ_T0 the
+/// tendon is slack (φ_T = 1e-5 < 1e-3 ≤ φ_SE), and a short enough λ_SE stretches it to any force.
+pub fn solve_series_elastic(lambda_mt: f64, lambda_ce: f64, lambda_t0: f64, guess: f64) -> f64 {
+    let residual = |s: f64| {
+        let (ft, kt) = Tendon.value_and_derivative((lambda_mt - s - lambda_ce - lambda_t0) / lambda_t0);
+        let (fse, kse) = SeriesElastic.value_and_derivative(s);
+        let m = s + lambda_ce;
+        let g = ft - fse - ParallelElastic.value(m);
+        let dg = -kt / lambda_t0 - kse - ParallelElastic.derivative(m);
+        (g, dg)
+    };
+    let mut hi = lambda_mt - lambda_ce - lambda_t0;
+    let mut lo = f64::NEG_INFINITY;
+    let mut s = if guess.is_finite() && guess < hi { guess } else { hi - 0.05 };
+    for _ in 0..200 {
+        let (g, dg) = residual(s);
+        if g == 0.0 {
+            return s;
+        }
+        if g > 0.0 {
+            lo = s;
+        } else {
+            hi = s;
+        }
+        let newton = s - g / dg;
+        let next = if dg < 0.0 && newton > lo && newton < hi {
+            newton
+        } else if lo.is_finite() {
+            0.5 * (lo + hi)
+        } else {
+            // No lower bracket yet: step down until the tendon pulls harder than SE + PE.
+            s - 2.0 * (hi - s).max(0.01)
+        };
+        if (next - s).abs() <= 1e-14 * (1.0 + s.abs()) {
+            return next;
+        }
+        s = next;
+    }
+    s
+}
+
+/// The configuration at (λ_MT, λ_CE, activation); `guess` warm-starts the λ_SE solve.
+pub fn configuration(
+    p: &Parameters,
+    lambda_mt: f64,
+    lambda_ce: f64,
+    activation: f64,
+    guess: f64,
+) -> Configuration {
+    let lambda_t0 = p.tendon_slack();
+    let lambda_se = solve_series_elastic(lambda_mt, lambda_ce, lambda_t0, guess);
+    let lambda_m = lambda_se + lambda_ce;
+    let lambda_t = lambda_mt - lambda_m;
+    let tendon_strain = (lambda_t - lambda_t0) / lambda_t0;
+    let (phi_t, dphi_t) = Tendon.value_and_derivative(tendon_strain);
+    let (phi_se, k_se) = SeriesElastic.value_and_derivative(lambda_se);
+    let phi_pe = ParallelElastic.value(lambda_m);
+    let phi_cel = ForceLength.value(lambda_ce);
+    // Eq. 18: the force–velocity factor the CE must supply to carry the SE force.
+    let (v_ce, rupture) = ForceVelocity.inverse(phi_se / (activation * phi_cel));
+    Configuration {
+        lambda_mt,
+        lambda_ce,
+        lambda_se,
+        lambda_m,
+        lambda_t,
+        tendon_strain,
+        phi_t,
+        phi_se,
+        phi_pe,
+        phi_ce: activation * phi_cel * ForceVelocity.value(v_ce),
+        phi_cel,
+        v_ce,
+        rupture,
+        k_t: dphi_t / lambda_t0,
+        k_se,
+        k_pe: ParallelElastic.derivative(lambda_m),
+    }
+}
+
+impl Configuration {
+    /// dλ_CE/dt (Eq. 17), zero while the CE is held at λ_CEmin and would shorten further.
+    pub fn lambda_ce_rate(&self, p: &Parameters) -> f64 {
+        if self.lambda_ce <= ForceLength::roots().0 && self.v_ce < 0.0 {
+            0.0
+        } else {
+            p.max_velocity * self.v_ce
+        }
+    }
+
+    /// dφ_T/dt, exact from the implicit force balance g(λ_SE; λ_MT, λ_CE) = 0:
+    /// dλ_SE/dt = (k_T λ̇_MT − (k_T + k_PE) λ̇_CE) / (k_T + k_SE + k_PE).
+    pub fn tendon_force_rate(&self, lambda_mt_rate: f64, lambda_ce_rate: f64) -> f64 {
+        let stiffness = self.k_t + self.k_se + self.k_pe;
+        if stiffness <= 0.0 {
+            return 0.0;
+        }
+        let se_rate = (self.k_t * lambda_mt_rate - (self.k_t + self.k_pe) * lambda_ce_rate) / stiffness;
+        self.k_t * (lambda_mt_rate - se_rate - lambda_ce_rate)
+    }
+
+    /// Strain energy stored in tendon, SE and PE, in F_iso · l_Mopt.
+    pub fn stored_energy(&self, lambda_t0: f64) -> (f64, f64, f64) {
+        (
+            lambda_t0 * Tendon.integral(self.tendon_strain),
+            SeriesElastic.integral(self.lambda_se),
+            ParallelElastic.integral(self.lambda_m),
+        )
+    }
+}
+
+/// Why no start-up equilibrium exists.
+#[derive(Debug, Clone, PartialEq)]
+pub enum EquilibriumError {
+    /// The elastic elements pull harder than the CE can hold isometrically at any length.
+    TooLong { force: f64 },
+}
+
+/// The isometric start-up equilibrium (§4.2.1): v_CE = 0, i.e. φ_SE = a · φ_CEL(λ_CE)
+/// (φ_CEV(0) = 1), with the force balance. Returns λ_CE. Where several equilibria exist the
+/// stable one with the shortest CE is taken (the CE shortens into it from either side);
+/// where the unit is slack at every CE length, the CE rests at λ_CEmin.
+pub fn isometric_equilibrium(
+    p: &Parameters,
+    lambda_mt: f64,
+    activation: f64,
+) -> Result<f64, EquilibriumError> {
+    let (lo, hi) = ForceLength::roots();
+    let lambda_t0 = p.tendon_slack();
+    // Positive where the SE force exceeds what the CE holds at rest: the CE would lengthen.
+    let imbalance = |lce: f64| {
+        let s = solve_series_elastic(lambda_mt, lce, lambda_t0, f64::NAN);
+        SeriesElastic.value(s) - activation * ForceLength.value(lce)
+    };
+    let upper = hi.min(lambda_mt - lambda_t0 - SeriesElastic::slack_length());
+    if upper <= lo {
+        return Ok(lo);
+    }
+    const GRID: usize = 400;
+    let mut a = lo;
+    let mut fa = imbalance(a);
+    if fa < 0.0 {
+        // Slack or nearly so at the shortest CE: would shorten further, the CE rests at λ_CEmin.
+        return Ok(lo);
+    }
+    for k in 1..=GRID {
+        let b = lo + (upper - lo) * k as f64 / GRID as f64;
+        let fb = imbalance(b);
+        if fa >= 0.0 && fb < 0.0 {
+            // Bisection to machine precision: a stable root (lengthens below, shortens above).
+            let (mut x0, mut x1) = (a, b);
+            for _ in 0..200 {
+                let mid = 0.5 * (x0 + x1);
+                if mid <= x0 || mid >= x1 {
+                    break;
+                }
+                if imbalance(mid) >= 0.0 {
+                    x0 = mid;
+                } else {
+                    x1 = mid;
+                }
+            }
+            return Ok(0.5 * (x0 + x1));
+        }
+        a = b;
+        fa = fb;
+    }
+    let s = solve_series_elastic(lambda_mt, upper, lambda_t0, f64::NAN);
+    Err(EquilibriumError::TooLong { force: SeriesElastic.value(s) })
+}
+
+/// The MT length λ_MT(t) = (l + l̇ · (t − t_set)) / l_Mopt that a step integrates against.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LengthInput {
+    pub length: f64,
+    pub rate: f64,
+    pub set_at: f64,
+}
+
+impl LengthInput {
+    pub fn at(&self, t: f64) -> f64 {
+        self.length + self.rate * (t - self.set_at)
+    }
+}
+
+/// The unit as a dynamic system: parameters, inputs and the state λ_CE.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Musculotendon {
+    pub params: Parameters,
+    pub activation: f64,
+    pub input: LengthInput,
+    pub lambda_ce: f64,
+    /// Last solved λ_SE, the warm start of the next force balance.
+    lambda_se: f64,
+    integrator: Integrator,
+}
+
+/// The shortest MT length an input may reach inside a step [m].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TooShort {
+    pub length: f64,
+    pub time: f64,
+}
+
+struct Dynamics<'a> {
+    unit: &'a Musculotendon,
+    guess: f64,
+    rupture: bool,
+}
+
+impl Rhs<1> for Dynamics<'_> {
+    type Error = TooShort;
+    fn eval(&mut self, t: f64, y: &[f64; 1]) -> Result<[f64; 1], TooShort> {
+        let u = self.unit;
+        let length = u.input.at(t);
+        if !(length >= u.params.min_mt_length()) {
+            return Err(TooShort { length, time: t });
+        }
+        let c = configuration(&u.params, length / u.params.optimal_fiber_length, y[0], u.activation, self.guess);
+        self.guess = c.lambda_se;
+        self.rupture |= c.rupture;
+        Ok([c.lambda_ce_rate(&u.params)])
+    }
+    fn project(&mut self, y: &mut [f64; 1]) {
+        y[0] = y[0].max(ForceLength::roots().0);
+    }
+}
+
+/// What one step reports besides the new state.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct StepReport {
+    pub rupture: bool,
+}
+
+impl Musculotendon {
+    pub fn new(params: Parameters, activation: f64, length: f64, tolerance: f64) -> Self {
+        Musculotendon {
+            params,
+            activation,
+            input: LengthInput { length, rate: 0.0, set_at: 0.0 },
+            lambda_ce: ForceLength::optimal_length(),
+            lambda_se: SeriesElastic::ISOMETRIC_LENGTH,
+            integrator: Integrator::new(tolerance),
+        }
+    }
+
+    pub fn set_tolerance(&mut self, tolerance: f64) {
+        self.integrator = Integrator::new(tolerance);
+    }
+
+    pub fn lambda_mt(&self, t: f64) -> f64 {
+        self.input.at(t) / self.params.optimal_fiber_length
+    }
+
+    /// The configuration at time `t` (which fixes λ_MT through the input).
+    pub fn configuration(&mut self, t: f64) -> Configuration {
+        let c = configuration(&self.params, self.lambda_mt(t), self.lambda_ce, self.activation, self.lambda_se);
+        self.lambda_se = c.lambda_se;
+        c
+    }
+
+    /// Puts λ_CE at the isometric equilibrium for the input length at `t`.
+    pub fn equilibrate(&mut self, t: f64) -> Result<(), EquilibriumError> {
+        self.lambda_ce = isometric_equilibrium(&self.params, self.lambda_mt(t), self.activation)?;
+        self.lambda_se = f64::NAN;
+        self.configuration(t);
+        Ok(())
+    }
+
+    /// Integrates λ_CE from `t` to `t + h`. On error nothing changes.
+    pub fn step(&mut self, t: f64, h: f64) -> Result<StepReport, TooShort> {
+        // The input is linear in t, so checking the end of the step covers all of it.
+        let end = self.input.at(t + h);
+        if !(end >= self.params.min_mt_length()) {
+            return Err(TooShort { length: end, time: t + h });
+        }
+        let mut dynamics = Dynamics { unit: self, guess: self.lambda_se, rupture: false };
+        let y0 = [self.lambda_ce];
+        let dy0 = dynamics.eval(t, &y0)?;
+        let mut integrator = self.integrator;
+        let (y, _) = integrator.advance(&mut dynamics, t, h, y0, dy0)?;
+        let report = StepReport { rupture: dynamics.rupture };
+        let guess = dynamics.guess;
+        self.lambda_ce = y[0];
+        self.lambda_se = guess;
+        self.integrator = integrator;
+        Ok(report)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn soleus() -> Parameters {
+        Parameters {
+            max_isometric_force: 7000.0,
+            optimal_fiber_length: 0.08,
+            tendon_slack_length: 0.22,
+            max_velocity: 1.0,
+        }
+    }
+
+    #[test]
+    fn equilibrium_balances_every_force_over_a_range_of_lengths() {
+        let p = soleus();
+        for k in 0..=40 {
+            let l_mt = 0.27 + 0.001 * k as f64;
+            for &a in &[1.0, 0.5, 0.05] {
+                let lambda_mt = l_mt / p.optimal_fiber_length;
+                let lce = match isometric_equilibrium(&p, lambda_mt, a) {
+                    Ok(l) => l,
+                    Err(EquilibriumError::TooLong { .. }) => continue,
+                };
+                let c = configuration(&p, lambda_mt, lce, a, f64::NAN);
+                assert!((c.phi_t - c.phi_se - c.phi_pe).abs() < 1e-10, "l_MT {l_mt}: φ_T = φ_SE + φ_PE");
+                if lce > ForceLength::roots().0 {
+                    assert!((c.phi_se - a * c.phi_cel).abs() < 1e-10, "l_MT {l_mt} a {a}: φ_SE = a φ_CEL");
+                    assert!(c.v_ce.abs() < 1e-9, "v_CE = {}", c.v_ce);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn thesis_start_length_gives_the_thesis_starting_configuration() {
+        // θ1 = 54° gives l_MT = 0.302772 m (Appendix l_MT); the pseudo-time loop of §4.2.1,
+        // replayed in Python, settles at λ_CE = 0.667953.
+        let p = soleus();
+        let lce = isometric_equilibrium(&p, 0.30277175 / 0.08, 1.0).unwrap();
+        assert!((lce - 0.667953).abs() < 2e-6, "λ_CE = {lce}");
+    }
+
+    #[test]
+    fn force_rate_matches_finite_differences_of_the_balance() {
+        let p = soleus();
+        let (lmt, lce) = (3.80, 0.66);
+        let c = configuration(&p, lmt, lce, 1.0, f64::NAN);
+        let (dmt, dce) = (0.3, -0.2);
+        let h = 1e-7;
+        let cp = configuration(&p, lmt + dmt * h, lce + dce * h, 1.0, f64::NAN);
+        let cm = configuration(&p, lmt - dmt * h, lce - dce * h, 1.0, f64::NAN);
+        let fd = (cp.phi_t - cm.phi_t) / (2.0 * h);
+        let exact = c.tendon_force_rate(dmt, dce);
+        assert!((fd - exact).abs() < 1e-5 * (1.0 + exact.abs()), "{fd} vs {exact}");
+    }
+
+    #[test]
+    fn a_too_long_unit_has_no_equilibrium() {
+        let p = soleus();
+        assert!(matches!(isometric_equilibrium(&p, 0.40 / 0.08, 1.0), Err(EquilibriumError::TooLong { .. })));
+    }
+
+    #[test]
+    fn a_short_input_is_refused_and_the_state_kept() {
+        let mut u = Musculotendon::new(soleus(), 1.0, 0.3028, 1e-8);
+        u.equilibrate(0.0).unwrap();
+        let before = u.clone();
+        u.input = LengthInput { length: 0.3028, rate: -1000.0, set_at: 0.0 };
+        assert!(u.step(0.0, 1e-3).is_err());
+        assert_eq!(u.lambda_ce, before.lambda_ce);
+    }
+}
