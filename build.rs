@@ -1,1 +1,519 @@
-fn main(){}
+//! Reads every `modelDescription/*.xml`, checks it against the FMI 2.0 rules that a wrong
+//! edit would break, and generates the Rust view of it (`$OUT_DIR/<modelIdentifier>.rs`):
+//! identifier, GUID, the variable table, value-reference and start-value constants.
+//! The XML is the one source of each FMU's interface; the Rust side cannot drift from it.
+
+use quick_xml::events::{BytesStart, Event};
+use quick_xml::Reader;
+use std::collections::{BTreeMap, BTreeSet, HashMap};
+use std::fmt::Write as _;
+use std::path::Path;
+
+#[derive(Debug, Default, Clone)]
+struct Var {
+    name: String,
+    vr: u32,
+    kind: String,
+    causality: String,
+    variability: String,
+    initial: Option<String>,
+    start: Option<String>,
+    unit: Option<String>,
+    display_unit: Option<String>,
+    declared_type: Option<String>,
+    derivative: Option<usize>,
+}
+
+#[derive(Debug, Clone)]
+struct Unknown {
+    index: usize,
+    dependencies: Option<Vec<usize>>,
+}
+
+#[derive(Debug, Default)]
+struct Description {
+    guid: String,
+    identifier: String,
+    units: HashMap<String, BTreeSet<String>>,
+    enums: BTreeMap<String, Vec<(String, i64)>>,
+    vars: Vec<Var>,
+    outputs: Vec<Unknown>,
+    derivatives: Vec<Unknown>,
+    initial_unknowns: Vec<Unknown>,
+}
+
+fn attrs(e: &BytesStart) -> HashMap<String, String> {
+    e.attributes()
+        .map(|a| {
+            let a = a.expect("malformed attribute");
+            let key = a.key.as_ref().to_string();
+            (
+                key,
+                a.normalized_value(quick_xml::XmlVersion::Implicit1_0)
+                    .expect("bad attribute value")
+                    .into_owned(),
+            )
+        })
+        .collect()
+}
+
+fn parse(xml: &str, file: &str) -> Description {
+    let mut reader = Reader::from_str(xml);
+    let mut d = Description::default();
+    let mut stack: Vec<String> = Vec::new();
+    let mut current_unit = String::new();
+    let mut current_type = String::new();
+    loop {
+        let event = reader
+            .read_event()
+            .unwrap_or_else(|e| panic!("{file}: XML error: {e}"));
+        let (e, empty) = match &event {
+            Event::Start(e) => (e.clone(), false),
+            Event::Empty(e) => (e.clone(), true),
+            Event::End(_) => {
+                stack.pop();
+                continue;
+            }
+            Event::Eof => break,
+            _ => continue,
+        };
+        let name = e.name().as_ref().to_string();
+        let a = attrs(&e);
+        let parent = stack.last().map(String::as_str).unwrap_or("");
+        match (parent, name.as_str()) {
+            ("", "fmiModelDescription") => {
+                assert_eq!(
+                    a.get("fmiVersion").map(String::as_str),
+                    Some("2.0"),
+                    "{file}: fmiVersion must be 2.0"
+                );
+                d.guid = a["guid"].clone();
+            }
+            ("fmiModelDescription", "CoSimulation") => d.identifier = a["modelIdentifier"].clone(),
+            ("UnitDefinitions", "Unit") => {
+                current_unit = a["name"].clone();
+                d.units.entry(current_unit.clone()).or_default();
+            }
+            ("Unit", "DisplayUnit") => {
+                d.units
+                    .get_mut(&current_unit)
+                    .unwrap()
+                    .insert(a["name"].clone());
+            }
+            ("TypeDefinitions", "SimpleType") => current_type = a["name"].clone(),
+            ("SimpleType", "Enumeration") => {
+                d.enums.entry(current_type.clone()).or_default();
+            }
+            ("Enumeration", "Item") => {
+                let value = a["value"]
+                    .parse()
+                    .unwrap_or_else(|_| panic!("{file}: bad enumeration value"));
+                d.enums
+                    .get_mut(&current_type)
+                    .unwrap()
+                    .push((a["name"].clone(), value));
+            }
+            ("ModelVariables", "ScalarVariable") => d.vars.push(Var {
+                name: a["name"].clone(),
+                vr: a["valueReference"]
+                    .parse()
+                    .unwrap_or_else(|_| panic!("{file}: bad valueReference")),
+                causality: a
+                    .get("causality")
+                    .cloned()
+                    .unwrap_or_else(|| "local".into()),
+                variability: a
+                    .get("variability")
+                    .cloned()
+                    .unwrap_or_else(|| "continuous".into()),
+                initial: a.get("initial").cloned(),
+                ..Var::default()
+            }),
+            (
+                "ScalarVariable",
+                kind @ ("Real" | "Integer" | "Boolean" | "String" | "Enumeration"),
+            ) => {
+                let v = d.vars.last_mut().unwrap();
+                v.kind = kind.to_string();
+                v.start = a.get("start").cloned();
+                v.unit = a.get("unit").cloned();
+                v.display_unit = a.get("displayUnit").cloned();
+                v.declared_type = a.get("declaredType").cloned();
+                v.derivative = a
+                    .get("derivative")
+                    .map(|s| s.parse().expect("bad derivative index"));
+            }
+            (list @ ("Outputs" | "Derivatives" | "InitialUnknowns"), "Unknown") => {
+                let u = Unknown {
+                    index: a["index"].parse().expect("bad index"),
+                    dependencies: a.get("dependencies").map(|s| {
+                        s.split_whitespace()
+                            .map(|x| x.parse().expect("bad dependency"))
+                            .collect()
+                    }),
+                };
+                match list {
+                    "Outputs" => d.outputs.push(u),
+                    "Derivatives" => d.derivatives.push(u),
+                    _ => d.initial_unknowns.push(u),
+                }
+            }
+            _ => {}
+        }
+        if !empty {
+            stack.push(name);
+        }
+    }
+    d
+}
+
+/// FMI 2.0, section 2.2.7: the default of `initial`, and the legal combinations.
+fn effective_initial(v: &Var) -> Option<&str> {
+    if let Some(i) = &v.initial {
+        return Some(i.as_str());
+    }
+    match (v.causality.as_str(), v.variability.as_str()) {
+        (_, "constant") => Some("exact"),
+        ("parameter", _) => Some("exact"),
+        ("calculatedParameter", _) => Some("calculated"),
+        ("output" | "local", _) => Some("calculated"),
+        _ => None,
+    }
+}
+
+fn check(d: &Description, file: &str) {
+    let fail = |msg: String| panic!("{file}: {msg}");
+    if d.identifier.is_empty() {
+        fail("no CoSimulation/@modelIdentifier".into());
+    }
+    let legal: &[(&str, &str, Option<&str>)] = &[
+        ("parameter", "fixed", Some("exact")),
+        ("parameter", "tunable", Some("exact")),
+        ("calculatedParameter", "fixed", Some("calculated")),
+        ("calculatedParameter", "fixed", Some("approx")),
+        ("calculatedParameter", "tunable", Some("calculated")),
+        ("calculatedParameter", "tunable", Some("approx")),
+        ("input", "discrete", None),
+        ("input", "continuous", None),
+        ("output", "constant", Some("exact")),
+        ("output", "discrete", Some("calculated")),
+        ("output", "discrete", Some("exact")),
+        ("output", "discrete", Some("approx")),
+        ("output", "continuous", Some("calculated")),
+        ("output", "continuous", Some("exact")),
+        ("output", "continuous", Some("approx")),
+        ("local", "constant", Some("exact")),
+        ("local", "fixed", Some("calculated")),
+        ("local", "fixed", Some("approx")),
+        ("local", "tunable", Some("calculated")),
+        ("local", "tunable", Some("approx")),
+        ("local", "discrete", Some("calculated")),
+        ("local", "discrete", Some("exact")),
+        ("local", "discrete", Some("approx")),
+        ("local", "continuous", Some("calculated")),
+        ("local", "continuous", Some("exact")),
+        ("local", "continuous", Some("approx")),
+        ("independent", "continuous", None),
+    ];
+    let mut names = BTreeSet::new();
+    let mut vrs = BTreeSet::new();
+    for v in &d.vars {
+        if !names.insert(&v.name) {
+            fail(format!("variable name {} is not unique", v.name));
+        }
+        if !vrs.insert(v.vr) {
+            fail(format!(
+                "value reference {} of {} is not unique",
+                v.vr, v.name
+            ));
+        }
+        let init = effective_initial(v);
+        if !legal.contains(&(v.causality.as_str(), v.variability.as_str(), init)) {
+            fail(format!(
+                "{}: causality {} / variability {} / initial {:?} is not a legal combination",
+                v.name, v.causality, v.variability, init
+            ));
+        }
+        let needs_start = v.causality == "input" || matches!(init, Some("exact" | "approx"));
+        if needs_start && v.start.is_none() {
+            fail(format!("{} needs a start value", v.name));
+        }
+        if init == Some("calculated") && v.start.is_some() {
+            fail(format!(
+                "{} is calculated and must not have a start value",
+                v.name
+            ));
+        }
+        if let Some(u) = &v.unit {
+            let Some(display) = d.units.get(u) else {
+                fail(format!("{}: unit {u} is not in UnitDefinitions", v.name))
+            };
+            if let Some(du) = &v.display_unit {
+                if !display.contains(du) {
+                    fail(format!(
+                        "{}: display unit {du} is not defined for unit {u}",
+                        v.name
+                    ));
+                }
+            }
+        } else if v.kind == "Real" && v.causality != "independent" {
+            fail(format!(
+                "{} has no unit (use unit=\"1\" for dimensionless)",
+                v.name
+            ));
+        }
+        if v.kind == "Enumeration" {
+            let t = v.declared_type.as_deref().unwrap_or_default();
+            if !d.enums.contains_key(t) {
+                fail(format!(
+                    "{}: declaredType {t} is not an enumeration type",
+                    v.name
+                ));
+            }
+        }
+        if v.kind.is_empty() {
+            fail(format!("{} has no type element", v.name));
+        }
+    }
+    let n = d.vars.len();
+    let var = |i: usize| -> &Var {
+        if i == 0 || i > n {
+            fail(format!("index {i} is outside 1..={n}"));
+        }
+        &d.vars[i - 1]
+    };
+    let states: BTreeSet<usize> = d
+        .derivatives
+        .iter()
+        .map(|u| {
+            var(u.index).derivative.unwrap_or_else(|| {
+                fail(format!(
+                    "Derivatives entry {} has no derivative attribute",
+                    u.index
+                ))
+            })
+        })
+        .collect();
+    let with_derivative: BTreeSet<usize> = (1..=n)
+        .filter(|&i| d.vars[i - 1].derivative.is_some())
+        .collect();
+    let listed: BTreeSet<usize> = d.derivatives.iter().map(|u| u.index).collect();
+    if with_derivative != listed {
+        fail("Derivatives must list exactly the variables with a derivative attribute".into());
+    }
+    let outputs: BTreeSet<usize> = (1..=n)
+        .filter(|&i| d.vars[i - 1].causality == "output")
+        .collect();
+    let listed: BTreeSet<usize> = d.outputs.iter().map(|u| u.index).collect();
+    if outputs != listed || listed.len() != d.outputs.len() {
+        fail(format!("ModelStructure/Outputs must list each output once: expected {outputs:?}, found {listed:?}"));
+    }
+    for u in d.outputs.iter().chain(&d.derivatives) {
+        for &dep in u.dependencies.iter().flatten() {
+            let dv = var(dep);
+            if dv.causality != "input" && !states.contains(&dep) {
+                fail(format!(
+                    "{} depends on {}, which is neither an input nor a state",
+                    var(u.index).name,
+                    dv.name
+                ));
+            }
+        }
+    }
+    let mut expected: BTreeSet<usize> = (1..=n)
+        .filter(|&i| {
+            let v = &d.vars[i - 1];
+            (v.causality == "output"
+                && matches!(effective_initial(v), Some("approx" | "calculated")))
+                || v.causality == "calculatedParameter"
+        })
+        .collect();
+    for u in &d.derivatives {
+        for i in [u.index, var(u.index).derivative.unwrap()] {
+            if matches!(effective_initial(var(i)), Some("approx" | "calculated")) {
+                expected.insert(i);
+            }
+        }
+    }
+    let listed: Vec<usize> = d.initial_unknowns.iter().map(|u| u.index).collect();
+    if listed.iter().copied().collect::<BTreeSet<_>>() != expected
+        || !listed.windows(2).all(|w| w[0] < w[1])
+    {
+        fail(format!(
+            "InitialUnknowns must list {expected:?} in ascending order, found {listed:?}"
+        ));
+    }
+    for u in &d.initial_unknowns {
+        for &dep in u.dependencies.iter().flatten() {
+            var(dep);
+        }
+    }
+}
+
+fn constant_name(name: &str) -> String {
+    let mut out = String::new();
+    for c in name.chars() {
+        if c.is_ascii_alphanumeric() {
+            out.push(c.to_ascii_uppercase());
+        } else if !out.ends_with('_') {
+            out.push('_');
+        }
+    }
+    out.trim_matches('_').to_string()
+}
+
+fn start_value(v: &Var, d: &Description) -> Option<String> {
+    let s = v.start.as_ref()?;
+    Some(match v.kind.as_str() {
+        "Real" => {
+            let x: f64 = s
+                .parse()
+                .unwrap_or_else(|_| panic!("{}: bad start {s}", v.name));
+            format!("{x:?}")
+        }
+        "Integer" | "Enumeration" => {
+            let x: i64 = s
+                .parse()
+                .unwrap_or_else(|_| panic!("{}: bad start {s}", v.name));
+            if v.kind == "Enumeration" {
+                let items = &d.enums[v.declared_type.as_ref().unwrap()];
+                assert!(
+                    items.iter().any(|(_, val)| *val == x),
+                    "{}: start {x} is not an item",
+                    v.name
+                );
+            }
+            format!("{x}.0")
+        }
+        "Boolean" => (if s == "true" || s == "1" {
+            "1.0"
+        } else {
+            "0.0"
+        })
+        .to_string(),
+        _ => return None,
+    })
+}
+
+fn generate(d: &Description, xml_path: &Path) -> String {
+    let mut s = String::new();
+    writeln!(
+        s,
+        "// Generated by build.rs from {}. Do not edit.",
+        xml_path.display()
+    )
+    .unwrap();
+    writeln!(s, "pub const MODEL_IDENTIFIER: &str = {:?};", d.identifier).unwrap();
+    writeln!(s, "pub const GUID: &str = {:?};", d.guid).unwrap();
+    writeln!(
+        s,
+        "pub const MODEL_DESCRIPTION: &str = include_str!({:?});",
+        xml_path.display().to_string()
+    )
+    .unwrap();
+    writeln!(
+        s,
+        "/// Value references, by variable name.\n#[allow(dead_code)]\npub mod vr {{"
+    )
+    .unwrap();
+    for v in &d.vars {
+        writeln!(
+            s,
+            "    pub const {}: u32 = {};",
+            constant_name(&v.name),
+            v.vr
+        )
+        .unwrap();
+    }
+    writeln!(s, "}}\n/// Start values from the XML (Integer, Enumeration and Boolean as f64).\n#[allow(dead_code)]\npub mod start {{").unwrap();
+    for v in &d.vars {
+        if let Some(x) = start_value(v, d) {
+            writeln!(s, "    pub const {}: f64 = {x};", constant_name(&v.name)).unwrap();
+        }
+    }
+    writeln!(s, "}}").unwrap();
+    for (t, items) in &d.enums {
+        writeln!(
+            s,
+            "/// Items of the enumeration type {t}.\n#[allow(dead_code)]\npub mod {} {{",
+            constant_name(t).to_lowercase()
+        )
+        .unwrap();
+        for (name, value) in items {
+            writeln!(s, "    pub const {}: i32 = {value};", constant_name(name)).unwrap();
+        }
+        writeln!(
+            s,
+            "    pub const ALL: &[(&str, i32)] = &[{}];",
+            items
+                .iter()
+                .map(|(n, v)| format!("({n:?}, {v})"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        )
+        .unwrap();
+        writeln!(s, "}}").unwrap();
+    }
+    writeln!(
+        s,
+        "use crate::fmi2::variables::{{Causality, Kind, ModelInfo, Variability, Variable}};"
+    )
+    .unwrap();
+    writeln!(s, "pub static VARIABLES: &[Variable] = &[").unwrap();
+    for v in &d.vars {
+        let kind = match v.kind.as_str() {
+            "Real" => "Real",
+            "Integer" => "Integer",
+            "Enumeration" => "Integer",
+            "Boolean" => "Boolean",
+            _ => "String",
+        };
+        let causality = match v.causality.as_str() {
+            "parameter" => "Parameter",
+            "calculatedParameter" => "CalculatedParameter",
+            "input" => "Input",
+            "output" => "Output",
+            "independent" => "Independent",
+            _ => "Local",
+        };
+        let variability = match v.variability.as_str() {
+            "constant" => "Constant",
+            "fixed" => "Fixed",
+            "tunable" => "Tunable",
+            "discrete" => "Discrete",
+            _ => "Continuous",
+        };
+        let start = start_value(v, d)
+            .map(|x| format!("Some({x})"))
+            .unwrap_or_else(|| "None".into());
+        writeln!(s, "    Variable {{ name: {:?}, vr: {}, kind: Kind::{kind}, causality: Causality::{causality}, variability: Variability::{variability}, start: {start} }},", v.name, v.vr).unwrap();
+    }
+    writeln!(s, "];").unwrap();
+    writeln!(s, "pub static INFO: ModelInfo = ModelInfo {{ identifier: MODEL_IDENTIFIER, guid: GUID, model_description: MODEL_DESCRIPTION, variables: VARIABLES }};").unwrap();
+    s
+}
+
+fn main() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("modelDescription");
+    println!("cargo:rerun-if-changed={}", dir.display());
+    let out = std::path::PathBuf::from(std::env::var("OUT_DIR").unwrap());
+    let mut files: Vec<_> = std::fs::read_dir(&dir)
+        .expect("modelDescription/ is missing")
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "xml"))
+        .collect();
+    files.sort();
+    for path in files {
+        println!("cargo:rerun-if-changed={}", path.display());
+        let xml = std::fs::read_to_string(&path).unwrap();
+        let file = path.display().to_string();
+        let d = parse(&xml, &file);
+        check(&d, &file);
+        let stem = path.file_stem().unwrap().to_str().unwrap();
+        assert_eq!(
+            stem, d.identifier,
+            "{file}: file name must be the modelIdentifier"
+        );
+        std::fs::write(out.join(format!("{stem}.rs")), generate(&d, &path)).unwrap();
+    }
+}

@@ -333,14 +333,31 @@ mod tests {
     #[test]
     fn series_elastic_is_one_at_isometric_length_and_zero_at_slack() {
         let se = SeriesElastic;
-        assert!(close(SeriesElastic::q1(), 4.83e-13, 0.005e-13), "Q1 = {}", SeriesElastic::q1());
+        assert!(
+            close(SeriesElastic::q1(), 4.83e-13, 0.005e-13),
+            "Q1 = {}",
+            SeriesElastic::q1()
+        );
         assert!(close(se.value(0.284546), 1.0, 1e-12));
         assert!(close(SeriesElastic::slack_length(), 0.260567, 5e-7));
-        assert!(close(SeriesElastic::exponential(SeriesElastic::slack_length()), 0.0, 1e-12));
-        assert_eq!(se.value(0.25), SeriesElastic::FLOOR, "1e-3 below slack (Eq. 10)");
+        assert!(close(
+            SeriesElastic::exponential(SeriesElastic::slack_length()),
+            0.0,
+            1e-12
+        ));
+        assert_eq!(
+            se.value(0.25),
+            SeriesElastic::FLOOR,
+            "1e-3 below slack (Eq. 10)"
+        );
         assert!(close(se.length_at(1.0), 0.284546, 1e-12));
         check_derivative(&se, &[0.265, 0.28, 0.29], 1e-6);
-        check_integral(&se, SeriesElastic::slack_length(), &[0.25, 0.2606, 0.27, 0.29], 1e-9);
+        check_integral(
+            &se,
+            SeriesElastic::slack_length(),
+            &[0.25, 0.2606, 0.27, 0.29],
+            1e-9,
+        );
     }
 
     #[test]
@@ -350,7 +367,10 @@ mod tests {
         assert!(close(opt, 0.7155, 1e-4), "peak at {opt}");
         assert!(close(fl.value(opt), 1.0, 1e-5), "peak {}", fl.value(opt));
         let (lo, hi) = ForceLength::roots();
-        assert!(close(lo, 0.114806, 1e-6) && close(hi, 1.316102, 1e-6), "roots {lo} {hi}");
+        assert!(
+            close(lo, 0.114806, 1e-6) && close(hi, 1.316102, 1e-6),
+            "roots {lo} {hi}"
+        );
         assert!(close(ForceLength::quadratic(lo), 0.0, 1e-12));
         assert_eq!(fl.value(lo), ForceLength::FLOOR);
         assert_eq!(fl.value(1.5), ForceLength::FLOOR);
@@ -367,7 +387,11 @@ mod tests {
                 assert!(close(fv.inverse(f).0, v, 1e-8));
             }
         }
-        assert_eq!(fv.inverse(1.5), (ForceVelocity::V_MAX, true), "rupture clamps");
+        assert_eq!(
+            fv.inverse(1.5),
+            (ForceVelocity::V_MAX, true),
+            "rupture clamps"
+        );
         assert_eq!(fv.inverse(-0.5).0, ForceVelocity::V_MIN);
         check_derivative(&fv, &[-1.5, -0.1, 0.0, 0.5, 2.0], 1e-6);
         check_integral(&fv, 0.0, &[-2.0, -0.5, 1.0, 2.5], 1e-9);

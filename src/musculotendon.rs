@@ -66,7 +66,8 @@ pub struct Configuration {
 /// tendon is slack (φ_T = 1e-5 < 1e-3 ≤ φ_SE), and a short enough λ_SE stretches it to any force.
 pub fn solve_series_elastic(lambda_mt: f64, lambda_ce: f64, lambda_t0: f64, guess: f64) -> f64 {
     let residual = |s: f64| {
-        let (ft, kt) = Tendon.value_and_derivative((lambda_mt - s - lambda_ce - lambda_t0) / lambda_t0);
+        let (ft, kt) =
+            Tendon.value_and_derivative((lambda_mt - s - lambda_ce - lambda_t0) / lambda_t0);
         let (fse, kse) = SeriesElastic.value_and_derivative(s);
         let m = s + lambda_ce;
         let g = ft - fse - ParallelElastic.value(m);
@@ -75,7 +76,11 @@ pub fn solve_series_elastic(lambda_mt: f64, lambda_ce: f64, lambda_t0: f64, gues
     };
     let mut hi = lambda_mt - lambda_ce - lambda_t0;
     let mut lo = f64::NEG_INFINITY;
-    let mut s = if guess.is_finite() && guess < hi { guess } else { hi - 0.05 };
+    let mut s = if guess.is_finite() && guess < hi {
+        guess
+    } else {
+        hi - 0.05
+    };
     for _ in 0..200 {
         let (g, dg) = residual(s);
         if g == 0.0 {
@@ -159,7 +164,8 @@ impl Configuration {
         if stiffness <= 0.0 {
             return 0.0;
         }
-        let se_rate = (self.k_t * lambda_mt_rate - (self.k_t + self.k_pe) * lambda_ce_rate) / stiffness;
+        let se_rate =
+            (self.k_t * lambda_mt_rate - (self.k_t + self.k_pe) * lambda_ce_rate) / stiffness;
         self.k_t * (lambda_mt_rate - se_rate - lambda_ce_rate)
     }
 
@@ -230,7 +236,9 @@ pub fn isometric_equilibrium(
         fa = fb;
     }
     let s = solve_series_elastic(lambda_mt, upper, lambda_t0, f64::NAN);
-    Err(EquilibriumError::TooLong { force: SeriesElastic.value(s) })
+    Err(EquilibriumError::TooLong {
+        force: SeriesElastic.value(s),
+    })
 }
 
 /// The MT length λ_MT(t) = (l + l̇ · (t − t_set)) / l_Mopt that a step integrates against.
@@ -255,8 +263,8 @@ pub struct Musculotendon {
     pub input: LengthInput,
     pub lambda_ce: f64,
     /// Last solved λ_SE, the warm start of the next force balance.
-    lambda_se: f64,
-    integrator: Integrator,
+    pub(crate) lambda_se: f64,
+    pub(crate) integrator: Integrator,
 }
 
 /// The shortest MT length an input may reach inside a step [m].
@@ -280,7 +288,13 @@ impl Rhs<1> for Dynamics<'_> {
         if !(length >= u.params.min_mt_length()) {
             return Err(TooShort { length, time: t });
         }
-        let c = configuration(&u.params, length / u.params.optimal_fiber_length, y[0], u.activation, self.guess);
+        let c = configuration(
+            &u.params,
+            length / u.params.optimal_fiber_length,
+            y[0],
+            u.activation,
+            self.guess,
+        );
         self.guess = c.lambda_se;
         self.rupture |= c.rupture;
         Ok([c.lambda_ce_rate(&u.params)])
@@ -301,7 +315,11 @@ impl Musculotendon {
         Musculotendon {
             params,
             activation,
-            input: LengthInput { length, rate: 0.0, set_at: 0.0 },
+            input: LengthInput {
+                length,
+                rate: 0.0,
+                set_at: 0.0,
+            },
             lambda_ce: ForceLength::optimal_length(),
             lambda_se: SeriesElastic::ISOMETRIC_LENGTH,
             integrator: Integrator::new(tolerance),
@@ -318,7 +336,13 @@ impl Musculotendon {
 
     /// The configuration at time `t` (which fixes λ_MT through the input).
     pub fn configuration(&mut self, t: f64) -> Configuration {
-        let c = configuration(&self.params, self.lambda_mt(t), self.lambda_ce, self.activation, self.lambda_se);
+        let c = configuration(
+            &self.params,
+            self.lambda_mt(t),
+            self.lambda_ce,
+            self.activation,
+            self.lambda_se,
+        );
         self.lambda_se = c.lambda_se;
         c
     }
@@ -336,14 +360,23 @@ impl Musculotendon {
         // The input is linear in t, so checking the end of the step covers all of it.
         let end = self.input.at(t + h);
         if !(end >= self.params.min_mt_length()) {
-            return Err(TooShort { length: end, time: t + h });
+            return Err(TooShort {
+                length: end,
+                time: t + h,
+            });
         }
-        let mut dynamics = Dynamics { unit: self, guess: self.lambda_se, rupture: false };
+        let mut dynamics = Dynamics {
+            unit: self,
+            guess: self.lambda_se,
+            rupture: false,
+        };
         let y0 = [self.lambda_ce];
         let dy0 = dynamics.eval(t, &y0)?;
         let mut integrator = self.integrator;
         let (y, _) = integrator.advance(&mut dynamics, t, h, y0, dy0)?;
-        let report = StepReport { rupture: dynamics.rupture };
+        let report = StepReport {
+            rupture: dynamics.rupture,
+        };
         let guess = dynamics.guess;
         self.lambda_ce = y[0];
         self.lambda_se = guess;
@@ -377,9 +410,15 @@ mod tests {
                     Err(EquilibriumError::TooLong { .. }) => continue,
                 };
                 let c = configuration(&p, lambda_mt, lce, a, f64::NAN);
-                assert!((c.phi_t - c.phi_se - c.phi_pe).abs() < 1e-10, "l_MT {l_mt}: φ_T = φ_SE + φ_PE");
+                assert!(
+                    (c.phi_t - c.phi_se - c.phi_pe).abs() < 1e-10,
+                    "l_MT {l_mt}: φ_T = φ_SE + φ_PE"
+                );
                 if lce > ForceLength::roots().0 {
-                    assert!((c.phi_se - a * c.phi_cel).abs() < 1e-10, "l_MT {l_mt} a {a}: φ_SE = a φ_CEL");
+                    assert!(
+                        (c.phi_se - a * c.phi_cel).abs() < 1e-10,
+                        "l_MT {l_mt} a {a}: φ_SE = a φ_CEL"
+                    );
                     assert!(c.v_ce.abs() < 1e-9, "v_CE = {}", c.v_ce);
                 }
             }
@@ -406,13 +445,19 @@ mod tests {
         let cm = configuration(&p, lmt - dmt * h, lce - dce * h, 1.0, f64::NAN);
         let fd = (cp.phi_t - cm.phi_t) / (2.0 * h);
         let exact = c.tendon_force_rate(dmt, dce);
-        assert!((fd - exact).abs() < 1e-5 * (1.0 + exact.abs()), "{fd} vs {exact}");
+        assert!(
+            (fd - exact).abs() < 1e-5 * (1.0 + exact.abs()),
+            "{fd} vs {exact}"
+        );
     }
 
     #[test]
     fn a_too_long_unit_has_no_equilibrium() {
         let p = soleus();
-        assert!(matches!(isometric_equilibrium(&p, 0.40 / 0.08, 1.0), Err(EquilibriumError::TooLong { .. })));
+        assert!(matches!(
+            isometric_equilibrium(&p, 0.40 / 0.08, 1.0),
+            Err(EquilibriumError::TooLong { .. })
+        ));
     }
 
     #[test]
@@ -420,7 +465,11 @@ mod tests {
         let mut u = Musculotendon::new(soleus(), 1.0, 0.3028, 1e-8);
         u.equilibrate(0.0).unwrap();
         let before = u.clone();
-        u.input = LengthInput { length: 0.3028, rate: -1000.0, set_at: 0.0 };
+        u.input = LengthInput {
+            length: 0.3028,
+            rate: -1000.0,
+            set_at: 0.0,
+        };
         assert!(u.step(0.0, 1e-3).is_err());
         assert_eq!(u.lambda_ce, before.lambda_ce);
     }

@@ -32,7 +32,10 @@ const MAX_STEPS: usize = 100_000;
 
 impl Integrator {
     pub fn new(tolerance: f64) -> Self {
-        Integrator { tolerance, step_hint: f64::INFINITY }
+        Integrator {
+            tolerance,
+            step_hint: f64::INFINITY,
+        }
     }
 
     /// Integrates from `t0` over `h` starting at `y` with derivative `dy0` = f(t0, y).
@@ -61,24 +64,34 @@ impl Integrator {
             let k3 = f.eval(t + 0.75 * step, &axpy(&y, 0.75 * step, &k2))?;
             let mut y_new = [0.0; N];
             for i in 0..N {
-                y_new[i] = y[i] + step * (2.0 / 9.0 * k1[i] + 1.0 / 3.0 * k2[i] + 4.0 / 9.0 * k3[i]);
+                y_new[i] =
+                    y[i] + step * (2.0 / 9.0 * k1[i] + 1.0 / 3.0 * k2[i] + 4.0 / 9.0 * k3[i]);
             }
             let k4 = f.eval(t + step, &y_new)?;
             let mut err: f64 = 0.0;
             for i in 0..N {
                 let e = step
-                    * (-5.0 / 72.0 * k1[i] + 1.0 / 12.0 * k2[i] + 1.0 / 9.0 * k3[i] - 1.0 / 8.0 * k4[i]);
+                    * (-5.0 / 72.0 * k1[i] + 1.0 / 12.0 * k2[i] + 1.0 / 9.0 * k3[i]
+                        - 1.0 / 8.0 * k4[i]);
                 let scale = self.tolerance * (1.0 + y[i].abs().max(y_new[i].abs()));
                 err = err.max((e / scale).abs());
             }
-            let factor = if err == 0.0 { 5.0 } else { (0.9 * err.powf(-1.0 / 3.0)).clamp(0.2, 5.0) };
+            let factor = if err == 0.0 {
+                5.0
+            } else {
+                (0.9 * err.powf(-1.0 / 3.0)).clamp(0.2, 5.0)
+            };
             if err <= 1.0 || step <= min_step {
                 t = if last { t_end } else { t + step };
                 y = y_new;
                 f.project(&mut y);
                 dy = if y == y_new { k4 } else { f.eval(t, &y)? };
                 // A last step cut short to land on t_end says nothing against the proposal.
-                proposed = if last { proposed.max(step * factor) } else { step * factor };
+                proposed = if last {
+                    proposed.max(step * factor)
+                } else {
+                    step * factor
+                };
                 if last {
                     break;
                 }
@@ -119,7 +132,9 @@ mod tests {
             let (mut y, mut dy) = ([1.0, 0.0], [0.0, -1.0]);
             let n = (2.0_f64 / h).round() as usize;
             for k in 0..n {
-                (y, dy) = integ.advance(&mut Oscillator, k as f64 * h, h, y, dy).unwrap();
+                (y, dy) = integ
+                    .advance(&mut Oscillator, k as f64 * h, h, y, dy)
+                    .unwrap();
             }
             let t = n as f64 * h;
             let err = (y[0] - t.cos()).abs().max((y[1] + t.sin()).abs());
@@ -131,13 +146,20 @@ mod tests {
     impl Rhs<1> for Failing {
         type Error = &'static str;
         fn eval(&mut self, t: f64, _y: &[f64; 1]) -> Result<[f64; 1], &'static str> {
-            if t > 0.5 { Err("out of domain") } else { Ok([1.0]) }
+            if t > 0.5 {
+                Err("out of domain")
+            } else {
+                Ok([1.0])
+            }
         }
     }
 
     #[test]
     fn a_failing_right_hand_side_is_reported_not_hidden() {
         let mut integ = Integrator::new(1e-6);
-        assert_eq!(integ.advance(&mut Failing, 0.0, 1.0, [0.0], [1.0]), Err("out of domain"));
+        assert_eq!(
+            integ.advance(&mut Failing, 0.0, 1.0, [0.0], [1.0]),
+            Err("out of domain")
+        );
     }
 }

@@ -11,7 +11,10 @@ pub struct Table {
 
 impl Table {
     pub fn new(columns: Vec<String>) -> Self {
-        Table { columns, rows: Vec::new() }
+        Table {
+            columns,
+            rows: Vec::new(),
+        }
     }
 
     /// All values of the column called `name`, in row order.

@@ -1,0 +1,188 @@
+<?xml version="1.0" encoding="UTF-8"?>
+<fmiModelDescription
+  fmiVersion="2.0"
+  modelName="MusculotendonUnit"
+  guid="{5a0b7c1e-2f1d-4d8e-9a63-8e1f3c0b2d01}"
+  description="Dimensionless Hill-type musculotendon unit of Zajac et al. (1986) as re-derived by Stalbom (2008, KTH), chapter 4 and Appendix 1: tendon in series with a muscle of parallel elastic, series elastic and contractile elements."
+  author="dropjump-fmu contributors"
+  version="0.1.0"
+  license="MIT"
+  generationTool="dropjump-fmu"
+  variableNamingConvention="structured"
+  numberOfEventIndicators="0">
+
+  <CoSimulation
+    modelIdentifier="MusculotendonUnit"
+    canHandleVariableCommunicationStepSize="true"
+    canInterpolateInputs="true"
+    maxOutputDerivativeOrder="1"
+    canGetAndSetFMUstate="true"
+    canSerializeFMUstate="true"
+    canNotUseMemoryManagementFunctions="true"/>
+
+  <UnitDefinitions>
+    <Unit name="s"><BaseUnit s="1"/></Unit>
+    <Unit name="m"><BaseUnit m="1"/><DisplayUnit name="mm" factor="1000"/><DisplayUnit name="cm" factor="100"/></Unit>
+    <Unit name="N"><BaseUnit kg="1" m="1" s="-2"/></Unit>
+    <Unit name="J"><BaseUnit kg="1" m="2" s="-2"/></Unit>
+    <Unit name="1/s"><BaseUnit s="-1"/></Unit>
+    <Unit name="1"><BaseUnit/><DisplayUnit name="%" factor="100"/></Unit>
+  </UnitDefinitions>
+
+  <LogCategories>
+    <Category name="logEvents" description="Initialization, equilibrium and state changes"/>
+    <Category name="logStatusWarning" description="Calls that return fmi2Warning, e.g. the contractile element at its fastest lengthening (rupture)"/>
+    <Category name="logStatusDiscard" description="Calls that return fmi2Discard"/>
+    <Category name="logStatusError" description="Calls that return fmi2Error: the refused value and why"/>
+    <Category name="logStatusFatal" description="Calls that return fmi2Fatal"/>
+    <Category name="logAll" description="Every call"/>
+  </LogCategories>
+
+  <DefaultExperiment startTime="0" stopTime="0.22" stepSize="1e-4" tolerance="1e-8"/>
+
+  <ModelVariables>
+    <!-- 1 -->
+    <ScalarVariable name="time" valueReference="0" causality="independent" variability="continuous" description="Simulation time">
+      <Real unit="s"/>
+    </ScalarVariable>
+    <!-- 2 -->
+    <ScalarVariable name="l_MT" valueReference="1" causality="input" variability="continuous" description="Musculotendon length l_MT (input; its first derivative is used inside a step)">
+      <Real unit="m" displayUnit="mm" start="0.3028" min="0"/>
+    </ScalarVariable>
+    <!-- 3 -->
+    <ScalarVariable name="activation" valueReference="2" causality="input" variability="continuous" description="Normalised muscle activation alpha, in (0, 1] (Eq. 11; the thesis holds it at 1)">
+      <Real unit="1" start="1" min="0" max="1"/>
+    </ScalarVariable>
+    <!-- 4 -->
+    <ScalarVariable name="F_MT" valueReference="3" causality="output" variability="continuous" initial="calculated" description="Musculotendon force phi_T * F_iso">
+      <Real unit="N" min="0"/>
+    </ScalarVariable>
+    <!-- 5 -->
+    <ScalarVariable name="lambda_MT" valueReference="4" causality="output" variability="continuous" initial="calculated" description="Normalised MT length l_MT / l_Mopt">
+      <Real unit="1"/>
+    </ScalarVariable>
+    <!-- 6 -->
+    <ScalarVariable name="lambda_M" valueReference="5" causality="output" variability="continuous" initial="calculated" description="Normalised muscle length lambda_SE + lambda_CE (Eq. 2)">
+      <Real unit="1"/>
+    </ScalarVariable>
+    <!-- 7 -->
+    <ScalarVariable name="lambda_CE" valueReference="6" causality="output" variability="continuous" initial="calculated" description="Normalised contractile element length (the state)">
+      <Real unit="1"/>
+    </ScalarVariable>
+    <!-- 8 -->
+    <ScalarVariable name="der(lambda_CE)" valueReference="7" causality="local" variability="continuous" initial="calculated" description="d lambda_CE / dt = v_max * v_CE (Eq. 17)">
+      <Real unit="1/s" derivative="7"/>
+    </ScalarVariable>
+    <!-- 9 -->
+    <ScalarVariable name="lambda_SE" valueReference="8" causality="output" variability="continuous" initial="calculated" description="Normalised series elastic element length">
+      <Real unit="1"/>
+    </ScalarVariable>
+    <!-- 10 -->
+    <ScalarVariable name="lambda_T" valueReference="9" causality="output" variability="continuous" initial="calculated" description="Normalised tendon length">
+      <Real unit="1"/>
+    </ScalarVariable>
+    <!-- 11 -->
+    <ScalarVariable name="phi_T" valueReference="10" causality="output" variability="continuous" initial="calculated" description="Normalised tendon force (Eq. 16)">
+      <Real unit="1"/>
+    </ScalarVariable>
+    <!-- 12 -->
+    <ScalarVariable name="phi_SE" valueReference="11" causality="output" variability="continuous" initial="calculated" description="Normalised series elastic force (Eq. 9)">
+      <Real unit="1"/>
+    </ScalarVariable>
+    <!-- 13 -->
+    <ScalarVariable name="phi_PE" valueReference="12" causality="output" variability="continuous" initial="calculated" description="Normalised parallel elastic force (Eq. 6)">
+      <Real unit="1"/>
+    </ScalarVariable>
+    <!-- 14 -->
+    <ScalarVariable name="phi_CE" valueReference="13" causality="output" variability="continuous" initial="calculated" description="Normalised contractile force alpha * phi_CEL * phi_CEV (Eq. 11)">
+      <Real unit="1"/>
+    </ScalarVariable>
+    <!-- 15 -->
+    <ScalarVariable name="v_CE" valueReference="14" causality="output" variability="continuous" initial="calculated" description="Dimensionless contractile element velocity of Eq. 14, in [-2, 2.5]">
+      <Real unit="1"/>
+    </ScalarVariable>
+    <!-- 16 -->
+    <ScalarVariable name="epsilon_T" valueReference="15" causality="output" variability="continuous" initial="calculated" description="Tendon strain (Eq. 15)">
+      <Real unit="1" displayUnit="%"/>
+    </ScalarVariable>
+    <!-- 17 -->
+    <ScalarVariable name="l_CE" valueReference="16" causality="output" variability="continuous" initial="calculated" description="Contractile element length lambda_CE * l_Mopt">
+      <Real unit="m" displayUnit="mm"/>
+    </ScalarVariable>
+    <!-- 18 -->
+    <ScalarVariable name="E_T" valueReference="17" causality="output" variability="continuous" initial="calculated" description="Strain energy stored in the tendon (integral of the tendon curve)">
+      <Real unit="J"/>
+    </ScalarVariable>
+    <!-- 19 -->
+    <ScalarVariable name="E_SE" valueReference="18" causality="output" variability="continuous" initial="calculated" description="Strain energy stored in the series elastic element, from its slack length">
+      <Real unit="J"/>
+    </ScalarVariable>
+    <!-- 20 -->
+    <ScalarVariable name="E_PE" valueReference="19" causality="output" variability="continuous" initial="calculated" description="Strain energy stored in the parallel elastic element">
+      <Real unit="J"/>
+    </ScalarVariable>
+    <!-- 21 -->
+    <ScalarVariable name="F_iso" valueReference="20" causality="parameter" variability="fixed" initial="exact" description="Maximum isometric force F_ISO,Max (drop jump: 7000 N)">
+      <Real unit="N" start="7000" min="0"/>
+    </ScalarVariable>
+    <!-- 22 -->
+    <ScalarVariable name="l_Mopt" valueReference="21" causality="parameter" variability="fixed" initial="exact" description="Optimal fibre length l_M,opt">
+      <Real unit="m" displayUnit="mm" start="0.08" min="0"/>
+    </ScalarVariable>
+    <!-- 23 -->
+    <ScalarVariable name="l_T0" valueReference="22" causality="parameter" variability="fixed" initial="exact" description="Tendon slack length l_T0">
+      <Real unit="m" displayUnit="mm" start="0.22" min="0"/>
+    </ScalarVariable>
+    <!-- 24 -->
+    <ScalarVariable name="v_max" valueReference="23" causality="parameter" variability="fixed" initial="exact" description="Velocity scale in optimal fibre lengths per second: d lambda_CE/dt = v_max * v_CE. 1 reproduces the thesis (Eq. 17)">
+      <Real unit="1/s" start="1" min="0"/>
+    </ScalarVariable>
+    <!-- 25 -->
+    <ScalarVariable name="tolerance" valueReference="24" causality="parameter" variability="fixed" initial="exact" description="Relative and absolute error tolerance of the integration inside each step">
+      <Real unit="1" start="1e-8" min="0"/>
+    </ScalarVariable>
+  </ModelVariables>
+
+  <ModelStructure>
+    <Outputs>
+      <Unknown index="4" dependencies="2 7" dependenciesKind="dependent dependent"/>
+      <Unknown index="5" dependencies="2" dependenciesKind="dependent"/>
+      <Unknown index="6" dependencies="2 7" dependenciesKind="dependent dependent"/>
+      <Unknown index="7" dependencies="7" dependenciesKind="dependent"/>
+      <Unknown index="9" dependencies="2 7" dependenciesKind="dependent dependent"/>
+      <Unknown index="10" dependencies="2 7" dependenciesKind="dependent dependent"/>
+      <Unknown index="11" dependencies="2 7" dependenciesKind="dependent dependent"/>
+      <Unknown index="12" dependencies="2 7" dependenciesKind="dependent dependent"/>
+      <Unknown index="13" dependencies="2 7" dependenciesKind="dependent dependent"/>
+      <Unknown index="14" dependencies="2 3 7" dependenciesKind="dependent dependent dependent"/>
+      <Unknown index="15" dependencies="2 3 7" dependenciesKind="dependent dependent dependent"/>
+      <Unknown index="16" dependencies="2 7" dependenciesKind="dependent dependent"/>
+      <Unknown index="17" dependencies="7" dependenciesKind="dependent"/>
+      <Unknown index="18" dependencies="2 7" dependenciesKind="dependent dependent"/>
+      <Unknown index="19" dependencies="2 7" dependenciesKind="dependent dependent"/>
+      <Unknown index="20" dependencies="2 7" dependenciesKind="dependent dependent"/>
+    </Outputs>
+    <Derivatives>
+      <Unknown index="8" dependencies="2 3 7" dependenciesKind="dependent dependent dependent"/>
+    </Derivatives>
+    <InitialUnknowns>
+      <Unknown index="4"/>
+      <Unknown index="5"/>
+      <Unknown index="6"/>
+      <Unknown index="7"/>
+      <Unknown index="8"/>
+      <Unknown index="9"/>
+      <Unknown index="10"/>
+      <Unknown index="11"/>
+      <Unknown index="12"/>
+      <Unknown index="13"/>
+      <Unknown index="14"/>
+      <Unknown index="15"/>
+      <Unknown index="16"/>
+      <Unknown index="17"/>
+      <Unknown index="18"/>
+      <Unknown index="19"/>
+      <Unknown index="20"/>
+    </InitialUnknowns>
+  </ModelStructure>
+</fmiModelDescription>

@@ -1,0 +1,4 @@
+//! The command-line side: packaging, the drop-jump master, figures. Not part of the FMUs.
+pub mod package;
+pub mod plot;
+pub mod table;

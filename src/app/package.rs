@@ -1,0 +1,147 @@
+//! Writes `fmus/<modelIdentifier>.fmu`: model description, the shared library, documentation.
+//! The archive is byte-for-byte reproducible: fixed order, fixed timestamps and permissions.
+
+use quick_xml::events::Event;
+use quick_xml::Reader;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use zip::write::SimpleFileOptions;
+use zip::{CompressionMethod, DateTime, ZipWriter};
+
+/// One FMU to package: its model description and hand-written documentation.
+pub struct FmuSource {
+    pub identifier: &'static str,
+    pub model_description: &'static str,
+    pub documentation: &'static str,
+}
+
+pub fn sources() -> Vec<FmuSource> {
+    use dropjump_fmu::fmu;
+    vec![FmuSource {
+        identifier: fmu::musculotendon_unit::interface::MODEL_IDENTIFIER,
+        model_description: fmu::musculotendon_unit::interface::MODEL_DESCRIPTION,
+        documentation: include_str!("../../docs/fmu/MusculotendonUnit.html"),
+    }]
+}
+
+/// The cdylib built beside this executable.
+pub fn shared_library() -> Result<PathBuf, String> {
+    let exe = std::env::current_exe().map_err(|e| e.to_string())?;
+    let dir = exe.parent().ok_or("no directory for the executable")?;
+    let lib = dir.join("libdropjump_fmu.so");
+    if lib.is_file() {
+        Ok(lib)
+    } else {
+        Err(format!(
+            "{} is missing: run `cargo build --release` first",
+            lib.display()
+        ))
+    }
+}
+
+fn escape(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+}
+
+/// The variable table of index.html, read from the model description itself.
+fn variable_table(xml: &str) -> Result<String, String> {
+    let mut reader = Reader::from_str(xml);
+    let mut rows = String::new();
+    let mut row: Vec<String> = Vec::new();
+    loop {
+        match reader.read_event().map_err(|e| e.to_string())? {
+            Event::Start(e) | Event::Empty(e) => {
+                let get = |k: &str| {
+                    e.attributes()
+                        .flatten()
+                        .find(|a| a.key.as_ref() == k)
+                        .and_then(|a| {
+                            a.normalized_value(quick_xml::XmlVersion::Implicit1_0)
+                                .ok()
+                                .map(|v| v.into_owned())
+                        })
+                        .unwrap_or_default()
+                };
+                match e.name().as_ref() {
+                    "ScalarVariable" => {
+                        row = vec![
+                            get("name"),
+                            get("valueReference"),
+                            get("causality"),
+                            get("variability"),
+                            get("description"),
+                        ];
+                    }
+                    "Real" | "Integer" | "Enumeration" | "Boolean" if !row.is_empty() => {
+                        let unit = get("unit");
+                        let start = get("start");
+                        let [name, vr, causality, variability, description] =
+                            std::mem::take(&mut row).try_into().unwrap();
+                        rows += &format!(
+                            "<tr><td><code>{}</code></td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>\n",
+                            escape(&name), vr, causality, variability, escape(&unit), escape(&start), escape(&description)
+                        );
+                    }
+                    _ => {}
+                }
+            }
+            Event::Eof => break,
+            _ => {}
+        }
+    }
+    Ok(format!(
+        "<h2>Variables</h2>\n<table>\n<tr><th>name</th><th>value reference</th><th>causality</th><th>variability</th><th>unit</th><th>start</th><th>description</th></tr>\n{rows}</table>\n"
+    ))
+}
+
+fn index_html(src: &FmuSource) -> Result<String, String> {
+    Ok(format!(
+        "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>{id}</title>\n<style>body{{font-family:sans-serif;max-width:60em;margin:auto}}table{{border-collapse:collapse}}td,th{{border:1px solid #999;padding:2px 6px;vertical-align:top}}</style></head><body>\n<h1>{id}</h1>\n{doc}\n{table}</body></html>\n",
+        id = src.identifier,
+        doc = src.documentation,
+        table = variable_table(src.model_description)?
+    ))
+}
+
+/// Writes the FMU and returns its path.
+pub fn write_fmu(src: &FmuSource, library: &Path, out_dir: &Path) -> Result<PathBuf, String> {
+    let binary = std::fs::read(library).map_err(|e| format!("{}: {e}", library.display()))?;
+    std::fs::create_dir_all(out_dir).map_err(|e| format!("{}: {e}", out_dir.display()))?;
+    let path = out_dir.join(format!("{}.fmu", src.identifier));
+    let file = std::fs::File::create(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let mut zip = ZipWriter::new(file);
+    let options = SimpleFileOptions::default()
+        .compression_method(CompressionMethod::Deflated)
+        .last_modified_time(DateTime::default())
+        .unix_permissions(0o644);
+    let entries: [(String, &[u8]); 3] = [
+        (
+            "modelDescription.xml".into(),
+            src.model_description.as_bytes(),
+        ),
+        (format!("binaries/linux64/{}.so", src.identifier), &binary),
+        (
+            "documentation/index.html".into(),
+            index_html(src)?.into_bytes().leak(),
+        ),
+    ];
+    for (name, data) in entries {
+        zip.start_file(name.as_str(), options)
+            .map_err(|e| e.to_string())?;
+        zip.write_all(data).map_err(|e| e.to_string())?;
+    }
+    zip.finish().map_err(|e| e.to_string())?;
+    Ok(path)
+}
+
+/// Packages every FMU into `out_dir`.
+pub fn package_all(out_dir: &Path) -> Result<Vec<PathBuf>, String> {
+    let lib = shared_library()?;
+    sources()
+        .iter()
+        .map(|s| write_fmu(s, &lib, out_dir))
+        .collect()
+}

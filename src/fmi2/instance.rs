@@ -1,0 +1,681 @@
+//! The one home of the FMI 2.0 co-simulation state machine and its argument checks.
+//! Safe Rust: the C ABI lives in `ffi.rs`. The layer knows nothing of muscles; a model is
+//! anything that implements [`Model`].
+
+use super::state;
+use super::variables::{Causality, Kind, ModelInfo, Phase, Variable};
+use std::any::Any;
+
+/// The status codes of FMI 2.0, in their C order.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+pub enum Status {
+    Ok = 0,
+    Warning = 1,
+    Discard = 2,
+    Error = 3,
+    Fatal = 4,
+}
+
+/// Why a step did not complete.
+#[derive(Debug, Clone, PartialEq)]
+pub enum StepError {
+    /// The step would leave the model's domain; the state is as before the step.
+    Discard(String),
+    Error(String),
+}
+
+/// A simulation model behind the FMI layer. Value references passed in are already
+/// checked: they name a variable of this model of the right type that may be set now.
+pub trait Model: Clone + Send + 'static {
+    fn info() -> &'static ModelInfo;
+    /// A model at the start values of its model description.
+    fn new() -> Self;
+    fn get_real(&mut self, vr: u32) -> f64;
+    /// Refuses a value with a message that names it; the model is unchanged on refusal.
+    fn set_real(&mut self, vr: u32, value: f64) -> Result<(), String>;
+    fn get_integer(&mut self, _vr: u32) -> i32 {
+        0
+    }
+    fn set_integer(&mut self, vr: u32, value: i32) -> Result<(), String> {
+        Err(format!("value reference {vr}: cannot set {value}"))
+    }
+    /// Leaves initialization mode at `time`: the model checks its parameters together and
+    /// computes its initial state.
+    fn exit_initialization(&mut self, time: f64) -> Result<(), String>;
+    /// The first time derivative of a real input, valid from the current time on.
+    fn set_input_derivative(&mut self, vr: u32, value: f64) -> Result<(), String>;
+    /// The first time derivative of a real output at the current time.
+    fn output_derivative(&mut self, vr: u32) -> Result<f64, String>;
+    /// Advances from `t` to `t + h`; `Ok(Some(warning))` completes the step with a warning.
+    /// On error the model must be as it was before the call.
+    fn do_step(&mut self, t: f64, h: f64) -> Result<Option<String>, StepError>;
+    fn write_state(&self, out: &mut state::Writer);
+    fn read_state(&mut self, input: &mut state::Reader) -> Result<(), String>;
+}
+
+/// The log categories of every model description of this project.
+pub const CATEGORIES: [&str; 6] = [
+    "logEvents",
+    "logStatusWarning",
+    "logStatusDiscard",
+    "logStatusError",
+    "logStatusFatal",
+    "logAll",
+];
+
+/// Where messages go: the master's logger, as a safe callback.
+pub type LogSink = Box<dyn FnMut(Status, &str, &str) + Send>;
+
+struct Logger {
+    sink: LogSink,
+    enabled: [bool; CATEGORIES.len()],
+}
+
+impl Logger {
+    fn log(&mut self, status: Status, category: usize, message: &str) {
+        // Problems are always reported; events and traces only when asked for.
+        let always = matches!(
+            status,
+            Status::Warning | Status::Discard | Status::Error | Status::Fatal
+        );
+        if always || self.enabled[category] || self.enabled[5] {
+            (self.sink)(status, CATEGORIES[category], message);
+        }
+    }
+}
+
+fn category_of(status: Status) -> usize {
+    match status {
+        Status::Ok => 0,
+        Status::Warning => 1,
+        Status::Discard => 2,
+        Status::Error => 3,
+        Status::Fatal => 4,
+    }
+}
+
+/// What a state snapshot holds: the model and the layer's own state.
+#[derive(Clone)]
+struct Snapshot<M> {
+    model: M,
+    phase: Phase,
+    time: f64,
+}
+
+/// One FMU instance: the state machine around a model.
+pub struct Instance<M: Model> {
+    logger: Logger,
+    phase: Phase,
+    time: f64,
+    last_successful_time: f64,
+    model: M,
+}
+
+/// An instance with its model type erased, so one library serves every model.
+pub trait Slave: Send {
+    fn set_debug_logging(&mut self, on: bool, categories: &[&str]) -> Status;
+    fn setup_experiment(&mut self, tolerance: Option<f64>, start: f64, stop: Option<f64>)
+        -> Status;
+    fn enter_initialization_mode(&mut self) -> Status;
+    fn exit_initialization_mode(&mut self) -> Status;
+    fn terminate(&mut self) -> Status;
+    fn reset(&mut self) -> Status;
+    fn get_real(&mut self, vr: &[u32], out: &mut [f64]) -> Status;
+    fn get_integer(&mut self, vr: &[u32], out: &mut [i32]) -> Status;
+    fn get_boolean(&mut self, vr: &[u32], out: &mut [i32]) -> Status;
+    fn get_string_count(&mut self, vr: &[u32]) -> Status;
+    fn set_real(&mut self, vr: &[u32], values: &[f64]) -> Status;
+    fn set_integer(&mut self, vr: &[u32], values: &[i32]) -> Status;
+    fn set_boolean(&mut self, vr: &[u32], values: &[i32]) -> Status;
+    fn set_string_count(&mut self, vr: &[u32]) -> Status;
+    fn set_real_input_derivatives(&mut self, vr: &[u32], order: &[i32], values: &[f64]) -> Status;
+    fn get_real_output_derivatives(&mut self, vr: &[u32], order: &[i32], out: &mut [f64])
+        -> Status;
+    fn do_step(&mut self, t: f64, h: f64) -> Status;
+    fn last_successful_time(&mut self) -> (Status, f64);
+    fn get_state(&mut self) -> Result<Box<dyn Any + Send>, Status>;
+    fn set_state(&mut self, state: &(dyn Any + Send)) -> Status;
+    fn update_state(&mut self, state: &mut (dyn Any + Send)) -> Status;
+    fn serialize_state(&mut self, state: &(dyn Any + Send)) -> Result<Vec<u8>, Status>;
+    fn deserialize_state(&mut self, bytes: &[u8]) -> Result<Box<dyn Any + Send>, Status>;
+    /// Reports a refusal found outside the instance (e.g. a NULL argument in the C layer).
+    fn refuse(&mut self, function: &str, message: &str) -> Status;
+    /// After a panic was caught: the instance accepts only reset, get and free.
+    fn poison(&mut self, function: &str);
+}
+
+impl<M: Model> Instance<M> {
+    pub fn new(sink: LogSink, logging_on: bool) -> Self {
+        Instance {
+            logger: Logger {
+                sink,
+                enabled: [logging_on; CATEGORIES.len()],
+            },
+            phase: Phase::Instantiated,
+            time: 0.0,
+            last_successful_time: 0.0,
+            model: M::new(),
+        }
+    }
+
+    pub fn model(&self) -> &M {
+        &self.model
+    }
+
+    fn fail(&mut self, status: Status, function: &str, message: &str) -> Status {
+        self.logger.log(
+            status,
+            category_of(status),
+            &format!("{function}: {message}"),
+        );
+        status
+    }
+
+    fn event(&mut self, message: &str) {
+        self.logger.log(Status::Ok, 0, message);
+    }
+
+    /// Refuses a call outside the phases the standard allows it in.
+    fn allow(&mut self, function: &str, phases: &[Phase]) -> Result<(), Status> {
+        if phases.contains(&self.phase) {
+            Ok(())
+        } else {
+            Err(self.fail(
+                Status::Error,
+                function,
+                &format!("not allowed in state {:?}", self.phase),
+            ))
+        }
+    }
+
+    fn lookup(&mut self, function: &str, vr: u32, kind: Kind) -> Result<&'static Variable, Status> {
+        M::info().variable(vr, kind).ok_or_else(|| {
+            self.fail(
+                Status::Error,
+                function,
+                &format!("unknown {kind:?} value reference {vr}"),
+            )
+        })
+    }
+
+    fn check_lengths(&mut self, function: &str, a: usize, b: usize) -> Result<(), Status> {
+        if a == b {
+            Ok(())
+        } else {
+            Err(self.fail(
+                Status::Error,
+                function,
+                &format!("{a} value references but {b} values"),
+            ))
+        }
+    }
+
+    fn check_settable(&mut self, function: &str, v: &Variable) -> Result<(), Status> {
+        if v.settable_in(self.phase) {
+            Ok(())
+        } else {
+            let why = format!(
+                "{} ({:?}, {:?}) cannot be set in state {:?}",
+                v.name, v.causality, v.variability, self.phase
+            );
+            Err(self.fail(Status::Error, function, &why))
+        }
+    }
+
+    const READABLE: [Phase; 5] = [
+        Phase::InitializationMode,
+        Phase::StepComplete,
+        Phase::StepFailed,
+        Phase::Terminated,
+        Phase::Error,
+    ];
+    const SETTABLE: [Phase; 3] = [
+        Phase::Instantiated,
+        Phase::InitializationMode,
+        Phase::StepComplete,
+    ];
+    const ANY_BUT_ERROR: [Phase; 5] = [
+        Phase::Instantiated,
+        Phase::InitializationMode,
+        Phase::StepComplete,
+        Phase::StepFailed,
+        Phase::Terminated,
+    ];
+
+    /// Sets values one by one after checking all of them, so a refused call changes nothing.
+    fn set_values<T: Copy + std::fmt::Debug>(
+        &mut self,
+        function: &str,
+        kind: Kind,
+        vr: &[u32],
+        values: &[T],
+        mut apply: impl FnMut(&mut M, u32, T) -> Result<(), String>,
+    ) -> Status {
+        let r = (|| {
+            self.allow(function, &Self::SETTABLE)?;
+            self.check_lengths(function, vr.len(), values.len())?;
+            for &r in vr {
+                let v = self.lookup(function, r, kind)?;
+                self.check_settable(function, v)?;
+            }
+            let mut candidate = self.model.clone();
+            for (&r, &x) in vr.iter().zip(values) {
+                if let Err(why) = apply(&mut candidate, r, x) {
+                    return Err(self.fail(Status::Error, function, &why));
+                }
+            }
+            self.model = candidate;
+            Ok(())
+        })();
+        r.err().unwrap_or(Status::Ok)
+    }
+
+    fn get_values<T>(
+        &mut self,
+        function: &str,
+        kind: Kind,
+        vr: &[u32],
+        out: &mut [T],
+        mut read: impl FnMut(&mut M, u32) -> T,
+    ) -> Status {
+        let r = (|| {
+            self.allow(function, &Self::READABLE)?;
+            self.check_lengths(function, vr.len(), out.len())?;
+            for &r in vr {
+                self.lookup(function, r, kind)?;
+            }
+            for (&r, slot) in vr.iter().zip(out.iter_mut()) {
+                *slot = read(&mut self.model, r);
+            }
+            Ok(())
+        })();
+        r.err().unwrap_or(Status::Ok)
+    }
+
+    fn check_order(&mut self, function: &str, order: &[i32]) -> Result<(), Status> {
+        match order.iter().find(|&&o| o != 1) {
+            Some(o) => Err(self.fail(
+                Status::Error,
+                function,
+                &format!("derivative order {o} is not supported (only 1)"),
+            )),
+            None => Ok(()),
+        }
+    }
+
+    fn snapshot(&self) -> Snapshot<M> {
+        Snapshot {
+            model: self.model.clone(),
+            phase: self.phase,
+            time: self.time,
+        }
+    }
+
+    fn downcast<'a>(
+        &mut self,
+        function: &str,
+        state: &'a (dyn Any + Send),
+    ) -> Result<&'a Snapshot<M>, Status> {
+        state.downcast_ref::<Snapshot<M>>().ok_or_else(|| {
+            self.fail(
+                Status::Error,
+                function,
+                &format!(
+                    "the FMU state was not made by a {} instance",
+                    M::info().identifier
+                ),
+            )
+        })
+    }
+}
+
+impl<M: Model> Slave for Instance<M> {
+    fn set_debug_logging(&mut self, on: bool, categories: &[&str]) -> Status {
+        if categories.is_empty() {
+            self.logger.enabled = [on; CATEGORIES.len()];
+            return Status::Ok;
+        }
+        let mut enabled = self.logger.enabled;
+        for c in categories {
+            match CATEGORIES.iter().position(|k| k == c) {
+                Some(i) => enabled[i] = on,
+                None => {
+                    return self.fail(
+                        Status::Error,
+                        "fmi2SetDebugLogging",
+                        &format!("unknown log category {c:?}"),
+                    )
+                }
+            }
+        }
+        self.logger.enabled = enabled;
+        Status::Ok
+    }
+
+    fn setup_experiment(
+        &mut self,
+        tolerance: Option<f64>,
+        start: f64,
+        stop: Option<f64>,
+    ) -> Status {
+        const F: &str = "fmi2SetupExperiment";
+        if let Err(s) = self.allow(F, &[Phase::Instantiated]) {
+            return s;
+        }
+        if !start.is_finite() {
+            return self.fail(
+                Status::Error,
+                F,
+                &format!("startTime = {start} is not finite"),
+            );
+        }
+        if let Some(stop) = stop {
+            if !(stop >= start) {
+                return self.fail(
+                    Status::Error,
+                    F,
+                    &format!("stopTime = {stop} is before startTime = {start}"),
+                );
+            }
+        }
+        if let (Some(tol), Some(v)) = (tolerance, M::info().by_name("tolerance")) {
+            if let Err(why) = self.model.set_real(v.vr, tol) {
+                return self.fail(Status::Error, F, &why);
+            }
+        }
+        self.time = start;
+        self.last_successful_time = start;
+        Status::Ok
+    }
+
+    fn enter_initialization_mode(&mut self) -> Status {
+        match self.allow("fmi2EnterInitializationMode", &[Phase::Instantiated]) {
+            Ok(()) => {
+                self.phase = Phase::InitializationMode;
+                Status::Ok
+            }
+            Err(s) => s,
+        }
+    }
+
+    fn exit_initialization_mode(&mut self) -> Status {
+        const F: &str = "fmi2ExitInitializationMode";
+        if let Err(s) = self.allow(F, &[Phase::InitializationMode]) {
+            return s;
+        }
+        let mut candidate = self.model.clone();
+        match candidate.exit_initialization(self.time) {
+            Ok(()) => {
+                self.model = candidate;
+                self.phase = Phase::StepComplete;
+                self.event(&format!("initialized at t = {}", self.time));
+                Status::Ok
+            }
+            Err(why) => self.fail(Status::Error, F, &why),
+        }
+    }
+
+    fn terminate(&mut self) -> Status {
+        match self.allow("fmi2Terminate", &[Phase::StepComplete, Phase::StepFailed]) {
+            Ok(()) => {
+                self.phase = Phase::Terminated;
+                Status::Ok
+            }
+            Err(s) => s,
+        }
+    }
+
+    fn reset(&mut self) -> Status {
+        self.model = M::new();
+        self.phase = Phase::Instantiated;
+        self.time = 0.0;
+        self.last_successful_time = 0.0;
+        Status::Ok
+    }
+
+    fn get_real(&mut self, vr: &[u32], out: &mut [f64]) -> Status {
+        self.get_values("fmi2GetReal", Kind::Real, vr, out, |m, r| m.get_real(r))
+    }
+
+    fn get_integer(&mut self, vr: &[u32], out: &mut [i32]) -> Status {
+        self.get_values("fmi2GetInteger", Kind::Integer, vr, out, |m, r| {
+            m.get_integer(r)
+        })
+    }
+
+    fn get_boolean(&mut self, vr: &[u32], out: &mut [i32]) -> Status {
+        self.get_values("fmi2GetBoolean", Kind::Boolean, vr, out, |_, _| 0)
+    }
+
+    fn get_string_count(&mut self, vr: &[u32]) -> Status {
+        let mut none: Vec<()> = vr.iter().map(|_| ()).collect();
+        self.get_values("fmi2GetString", Kind::String, vr, &mut none, |_, _| ())
+    }
+
+    fn set_real(&mut self, vr: &[u32], values: &[f64]) -> Status {
+        self.set_values("fmi2SetReal", Kind::Real, vr, values, |m, r, x| {
+            m.set_real(r, x)
+        })
+    }
+
+    fn set_integer(&mut self, vr: &[u32], values: &[i32]) -> Status {
+        self.set_values("fmi2SetInteger", Kind::Integer, vr, values, |m, r, x| {
+            m.set_integer(r, x)
+        })
+    }
+
+    fn set_boolean(&mut self, vr: &[u32], values: &[i32]) -> Status {
+        self.set_values("fmi2SetBoolean", Kind::Boolean, vr, values, |_, r, _| {
+            Err(format!("no Boolean {r}"))
+        })
+    }
+
+    fn set_string_count(&mut self, vr: &[u32]) -> Status {
+        let none: Vec<()> = vr.iter().map(|_| ()).collect();
+        self.set_values("fmi2SetString", Kind::String, vr, &none, |_, r, _| {
+            Err(format!("no String {r}"))
+        })
+    }
+
+    fn set_real_input_derivatives(&mut self, vr: &[u32], order: &[i32], values: &[f64]) -> Status {
+        const F: &str = "fmi2SetRealInputDerivatives";
+        let r = (|| {
+            self.allow(F, &Self::SETTABLE)?;
+            self.check_lengths(F, vr.len(), values.len())?;
+            self.check_lengths(F, vr.len(), order.len())?;
+            self.check_order(F, order)?;
+            for &r in vr {
+                let v = self.lookup(F, r, Kind::Real)?;
+                if v.causality != Causality::Input {
+                    return Err(self.fail(
+                        Status::Error,
+                        F,
+                        &format!("{} is not an input", v.name),
+                    ));
+                }
+            }
+            let mut candidate = self.model.clone();
+            for (&r, &x) in vr.iter().zip(values) {
+                if let Err(why) = candidate.set_input_derivative(r, x) {
+                    return Err(self.fail(Status::Error, F, &why));
+                }
+            }
+            self.model = candidate;
+            Ok(())
+        })();
+        r.err().unwrap_or(Status::Ok)
+    }
+
+    fn get_real_output_derivatives(
+        &mut self,
+        vr: &[u32],
+        order: &[i32],
+        out: &mut [f64],
+    ) -> Status {
+        const F: &str = "fmi2GetRealOutputDerivatives";
+        let r = (|| {
+            self.allow(
+                F,
+                &[
+                    Phase::StepComplete,
+                    Phase::StepFailed,
+                    Phase::Terminated,
+                    Phase::Error,
+                ],
+            )?;
+            self.check_lengths(F, vr.len(), out.len())?;
+            self.check_lengths(F, vr.len(), order.len())?;
+            self.check_order(F, order)?;
+            for &r in vr {
+                self.lookup(F, r, Kind::Real)?;
+            }
+            for (&r, slot) in vr.iter().zip(out.iter_mut()) {
+                match self.model.output_derivative(r) {
+                    Ok(d) => *slot = d,
+                    Err(why) => return Err(self.fail(Status::Error, F, &why)),
+                }
+            }
+            Ok(())
+        })();
+        r.err().unwrap_or(Status::Ok)
+    }
+
+    fn do_step(&mut self, t: f64, h: f64) -> Status {
+        const F: &str = "fmi2DoStep";
+        if let Err(s) = self.allow(F, &[Phase::StepComplete]) {
+            return s;
+        }
+        if !(h > 0.0) || !h.is_finite() {
+            return self.fail(
+                Status::Error,
+                F,
+                &format!("communicationStepSize = {h} must be positive and finite"),
+            );
+        }
+        let tol = 1e-9 * (1.0 + self.time.abs());
+        if !t.is_finite() || (t - self.time).abs() > tol {
+            let why = format!(
+                "currentCommunicationPoint = {t} is not the current time {}",
+                self.time
+            );
+            return self.fail(Status::Error, F, &why);
+        }
+        let mut candidate = self.model.clone();
+        match candidate.do_step(self.time, h) {
+            Ok(warning) => {
+                self.model = candidate;
+                self.time = t + h;
+                self.last_successful_time = self.time;
+                match warning {
+                    Some(w) => self.fail(Status::Warning, F, &w),
+                    None => Status::Ok,
+                }
+            }
+            Err(StepError::Discard(why)) => {
+                self.phase = Phase::StepFailed;
+                self.fail(Status::Discard, F, &why)
+            }
+            Err(StepError::Error(why)) => self.fail(Status::Error, F, &why),
+        }
+    }
+
+    fn last_successful_time(&mut self) -> (Status, f64) {
+        (Status::Ok, self.last_successful_time)
+    }
+
+    fn get_state(&mut self) -> Result<Box<dyn Any + Send>, Status> {
+        self.allow("fmi2GetFMUstate", &Self::ANY_BUT_ERROR)?;
+        Ok(Box::new(self.snapshot()))
+    }
+
+    fn set_state(&mut self, state: &(dyn Any + Send)) -> Status {
+        const F: &str = "fmi2SetFMUstate";
+        let r = (|| {
+            self.allow(F, &Self::ANY_BUT_ERROR)?;
+            let s = self.downcast(F, state)?.clone();
+            self.model = s.model;
+            self.phase = s.phase;
+            self.time = s.time;
+            self.last_successful_time = s.time;
+            Ok(())
+        })();
+        r.err().unwrap_or(Status::Ok)
+    }
+
+    fn update_state(&mut self, state: &mut (dyn Any + Send)) -> Status {
+        let snapshot = self.snapshot();
+        match state.downcast_mut::<Snapshot<M>>() {
+            Some(s) => {
+                *s = snapshot;
+                Status::Ok
+            }
+            None => self.fail(
+                Status::Error,
+                "fmi2GetFMUstate",
+                "the FMU state to update belongs to another model",
+            ),
+        }
+    }
+
+    fn serialize_state(&mut self, state: &(dyn Any + Send)) -> Result<Vec<u8>, Status> {
+        let s = self.downcast("fmi2SerializeFMUstate", state)?;
+        let mut w = state::Writer::new(M::info());
+        w.put_u8(phase_code(s.phase));
+        w.put_f64(s.time);
+        s.model.write_state(&mut w);
+        Ok(w.finish())
+    }
+
+    fn deserialize_state(&mut self, bytes: &[u8]) -> Result<Box<dyn Any + Send>, Status> {
+        const F: &str = "fmi2DeSerializeFMUstate";
+        let parsed = (|| {
+            let mut r = state::Reader::open(M::info(), bytes)?;
+            let phase = phase_from(r.get_u8()?)?;
+            let time = r.get_f64()?;
+            let mut model = M::new();
+            model.read_state(&mut r)?;
+            r.end()?;
+            Ok::<_, String>(Snapshot { model, phase, time })
+        })();
+        match parsed {
+            Ok(s) => Ok(Box::new(s)),
+            Err(why) => Err(self.fail(Status::Error, F, &why)),
+        }
+    }
+
+    fn refuse(&mut self, function: &str, message: &str) -> Status {
+        self.fail(Status::Error, function, message)
+    }
+
+    fn poison(&mut self, function: &str) {
+        self.phase = Phase::Error;
+        self.fail(
+            Status::Error,
+            function,
+            "internal error (caught panic); call fmi2Reset or fmi2FreeInstance",
+        );
+    }
+}
+
+fn phase_code(p: Phase) -> u8 {
+    match p {
+        Phase::Instantiated => 0,
+        Phase::InitializationMode => 1,
+        Phase::StepComplete => 2,
+        Phase::StepFailed => 3,
+        Phase::Terminated => 4,
+        Phase::Error => 5,
+    }
+}
+
+fn phase_from(code: u8) -> Result<Phase, String> {
+    Ok(match code {
+        0 => Phase::Instantiated,
+        1 => Phase::InitializationMode,
+        2 => Phase::StepComplete,
+        3 => Phase::StepFailed,
+        4 => Phase::Terminated,
+        5 => Phase::Error,
+        _ => return Err(format!("unknown instance state code {code}")),
+    })
+}

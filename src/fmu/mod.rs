@@ -1,0 +1,23 @@
+//! The models this library serves, one per model description, chosen by GUID.
+
+use crate::fmi2::instance::{Instance, LogSink, Model, Slave};
+
+pub mod musculotendon_unit;
+
+pub use musculotendon_unit::MusculotendonUnit;
+
+/// The GUIDs this library answers to.
+pub fn guids() -> Vec<&'static str> {
+    vec![MusculotendonUnit::info().guid]
+}
+
+/// An instance of the model whose GUID is `guid`; the sink comes back if there is none.
+pub fn instantiate(guid: &str, sink: LogSink, logging_on: bool) -> Result<Box<dyn Slave>, LogSink> {
+    if guid == MusculotendonUnit::info().guid {
+        Ok(Box::new(Instance::<MusculotendonUnit>::new(
+            sink, logging_on,
+        )))
+    } else {
+        Err(sink)
+    }
+}

@@ -1,0 +1,281 @@
+//! `MusculotendonUnit.fmu`: the MT unit of `crate::musculotendon` behind the FMI layer.
+
+use crate::fmi2::instance::{Model, StepError};
+use crate::fmi2::state;
+use crate::fmi2::variables::ModelInfo;
+use crate::musculotendon::{
+    isometric_equilibrium, Configuration, EquilibriumError, Musculotendon, Parameters,
+};
+
+pub mod interface {
+    include!(concat!(env!("OUT_DIR"), "/MusculotendonUnit.rs"));
+}
+use interface::{start, vr};
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct MusculotendonUnit {
+    unit: Musculotendon,
+    tolerance: f64,
+    /// The model's current time: the communication point the inputs were set at.
+    time: f64,
+    initialized: bool,
+    in_rupture: bool,
+}
+
+fn positive(name: &str, unit: &str, x: f64) -> Result<f64, String> {
+    if x.is_finite() && x > 0.0 {
+        Ok(x)
+    } else {
+        Err(format!("{name} = {x} {unit} must be finite and positive"))
+    }
+}
+
+impl MusculotendonUnit {
+    fn params(&self) -> &Parameters {
+        &self.unit.params
+    }
+
+    fn check_length(&self, l: f64) -> Result<f64, String> {
+        let l = positive("l_MT", "m", l)?;
+        let min = self.params().min_mt_length();
+        if l < min {
+            return Err(format!(
+                "l_MT = {l} m is shorter than l_T0 + l_Mopt·(λ_SE0 + λ_CEmin) = {min:.6} m: tendon, SE and CE cannot all reach slack"
+            ));
+        }
+        Ok(l)
+    }
+
+    /// The configuration now. Before initialization ends, the CE is placed at its isometric
+    /// equilibrium for the current inputs, so initial unknowns are the values the FMU starts with.
+    fn configuration(&mut self) -> Configuration {
+        if !self.initialized {
+            let lambda_mt = self.unit.lambda_mt(self.time);
+            if let Ok(lce) = isometric_equilibrium(self.params(), lambda_mt, self.unit.activation) {
+                self.unit.lambda_ce = lce;
+            }
+        }
+        self.unit.configuration(self.time)
+    }
+}
+
+impl Model for MusculotendonUnit {
+    fn info() -> &'static ModelInfo {
+        &interface::INFO
+    }
+
+    fn new() -> Self {
+        let params = Parameters {
+            max_isometric_force: start::F_ISO,
+            optimal_fiber_length: start::L_MOPT,
+            tendon_slack_length: start::L_T0,
+            max_velocity: start::V_MAX,
+        };
+        MusculotendonUnit {
+            unit: Musculotendon::new(params, start::ACTIVATION, start::L_MT, start::TOLERANCE),
+            tolerance: start::TOLERANCE,
+            time: 0.0,
+            initialized: false,
+            in_rupture: false,
+        }
+    }
+
+    fn get_real(&mut self, r: u32) -> f64 {
+        let p = *self.params();
+        let energy = p.max_isometric_force * p.optimal_fiber_length;
+        match r {
+            vr::TIME => self.time,
+            vr::L_MT => self.unit.input.at(self.time),
+            vr::ACTIVATION => self.unit.activation,
+            vr::F_ISO => p.max_isometric_force,
+            vr::L_MOPT => p.optimal_fiber_length,
+            vr::L_T0 => p.tendon_slack_length,
+            vr::V_MAX => p.max_velocity,
+            vr::TOLERANCE => self.tolerance,
+            _ => {
+                let c = self.configuration();
+                let (e_t, e_se, e_pe) = c.stored_energy(p.tendon_slack());
+                match r {
+                    vr::F_MT => c.phi_t * p.max_isometric_force,
+                    vr::LAMBDA_MT => c.lambda_mt,
+                    vr::LAMBDA_M => c.lambda_m,
+                    vr::LAMBDA_CE => c.lambda_ce,
+                    vr::DER_LAMBDA_CE => c.lambda_ce_rate(&p),
+                    vr::LAMBDA_SE => c.lambda_se,
+                    vr::LAMBDA_T => c.lambda_t,
+                    vr::PHI_T => c.phi_t,
+                    vr::PHI_SE => c.phi_se,
+                    vr::PHI_PE => c.phi_pe,
+                    vr::PHI_CE => c.phi_ce,
+                    vr::V_CE => c.v_ce,
+                    vr::EPSILON_T => c.tendon_strain,
+                    vr::L_CE => c.lambda_ce * p.optimal_fiber_length,
+                    vr::E_T => e_t * energy,
+                    vr::E_SE => e_se * energy,
+                    vr::E_PE => e_pe * energy,
+                    _ => unreachable!("value reference {r} is checked by the FMI layer"),
+                }
+            }
+        }
+    }
+
+    fn set_real(&mut self, r: u32, x: f64) -> Result<(), String> {
+        match r {
+            vr::L_MT => {
+                let l = self.check_length(x)?;
+                self.unit.input.length = l;
+                self.unit.input.set_at = self.time;
+            }
+            vr::ACTIVATION => {
+                if !(x > 0.0 && x <= 1.0) {
+                    return Err(format!("activation = {x} must be in (0, 1]"));
+                }
+                self.unit.activation = x;
+            }
+            vr::F_ISO => self.unit.params.max_isometric_force = positive("F_iso", "N", x)?,
+            vr::L_MOPT => self.unit.params.optimal_fiber_length = positive("l_Mopt", "m", x)?,
+            vr::L_T0 => self.unit.params.tendon_slack_length = positive("l_T0", "m", x)?,
+            vr::V_MAX => self.unit.params.max_velocity = positive("v_max", "1/s", x)?,
+            vr::TOLERANCE => {
+                if !(x > 0.0 && x < 1.0) {
+                    return Err(format!("tolerance = {x} must be in (0, 1)"));
+                }
+                self.tolerance = x;
+                self.unit.set_tolerance(x);
+            }
+            _ => return Err(format!("value reference {r} is not settable")),
+        }
+        Ok(())
+    }
+
+    fn exit_initialization(&mut self, time: f64) -> Result<(), String> {
+        self.time = time;
+        self.unit.input.set_at = time;
+        let l = self.unit.input.at(time);
+        self.check_length(l)?;
+        self.unit.equilibrate(time).map_err(|EquilibriumError::TooLong { force }| {
+            format!(
+                "l_MT = {l} m is too long: the series elastic element would carry {force:.4} F_iso, more than the contractile element holds at activation {}; no isometric start exists",
+                self.unit.activation
+            )
+        })?;
+        self.initialized = true;
+        Ok(())
+    }
+
+    fn set_input_derivative(&mut self, r: u32, x: f64) -> Result<(), String> {
+        if !x.is_finite() {
+            return Err(format!(
+                "the derivative {x} of value reference {r} is not finite"
+            ));
+        }
+        match r {
+            vr::L_MT => {
+                self.unit.input.length = self.unit.input.at(self.time);
+                self.unit.input.set_at = self.time;
+                self.unit.input.rate = x;
+                Ok(())
+            }
+            // Activation is held over a step; its derivative is accepted and has no effect.
+            vr::ACTIVATION => Ok(()),
+            _ => Err(format!("value reference {r} is not an input")),
+        }
+    }
+
+    fn output_derivative(&mut self, r: u32) -> Result<f64, String> {
+        let p = *self.params();
+        let c = self.configuration();
+        let lambda_mt_rate = self.unit.input.rate / p.optimal_fiber_length;
+        match r {
+            vr::F_MT => {
+                Ok(p.max_isometric_force
+                    * c.tendon_force_rate(lambda_mt_rate, c.lambda_ce_rate(&p)))
+            }
+            vr::LAMBDA_MT => Ok(lambda_mt_rate),
+            _ => Err(format!(
+                "value reference {r}: output derivatives are provided for F_MT and lambda_MT"
+            )),
+        }
+    }
+
+    fn do_step(&mut self, t: f64, h: f64) -> Result<Option<String>, StepError> {
+        let report = self.unit.step(t, h).map_err(|e| {
+            StepError::Discard(format!(
+                "l_MT = {:.6} m at t = {:.6} s (extrapolated with dl_MT/dt = {} m/s) is below the shortest admissible {:.6} m",
+                e.length,
+                e.time,
+                self.unit.input.rate,
+                self.params().min_mt_length()
+            ))
+        })?;
+        self.time = t + h;
+        self.unit.input.length = self.unit.input.at(self.time);
+        self.unit.input.set_at = self.time;
+        let entered = report.rupture && !self.in_rupture;
+        self.in_rupture = report.rupture;
+        Ok(entered.then(|| {
+            format!(
+                "between t = {t} s and {} s the SE force exceeded 1.4 × the isometric force of the CE: v_CE held at its fastest lengthening 2.5 (the thesis' rupture, §4.2.2)",
+                t + h
+            )
+        }))
+    }
+
+    fn write_state(&self, w: &mut state::Writer) {
+        let u = &self.unit;
+        for x in [
+            u.params.max_isometric_force,
+            u.params.optimal_fiber_length,
+            u.params.tendon_slack_length,
+            u.params.max_velocity,
+            u.activation,
+            u.input.length,
+            u.input.rate,
+            u.input.set_at,
+            u.lambda_ce,
+            u.lambda_se,
+            u.integrator.tolerance,
+            u.integrator.step_hint,
+            self.tolerance,
+            self.time,
+        ] {
+            w.put_f64(x);
+        }
+        w.put_u8(self.initialized as u8 | (self.in_rupture as u8) << 1);
+    }
+
+    fn read_state(&mut self, r: &mut state::Reader) -> Result<(), String> {
+        let mut x = [0.0; 14];
+        for slot in &mut x {
+            *slot = r.get_f64()?;
+        }
+        let flags = r.get_u8()?;
+        let u = &mut self.unit;
+        u.params.max_isometric_force = x[0];
+        u.params.optimal_fiber_length = x[1];
+        u.params.tendon_slack_length = x[2];
+        u.params.max_velocity = x[3];
+        u.activation = x[4];
+        u.input.length = x[5];
+        u.input.rate = x[6];
+        u.input.set_at = x[7];
+        u.lambda_ce = x[8];
+        u.lambda_se = x[9];
+        u.integrator.tolerance = x[10];
+        u.integrator.step_hint = x[11];
+        self.tolerance = x[12];
+        self.time = x[13];
+        self.initialized = flags & 1 != 0;
+        self.in_rupture = flags & 2 != 0;
+        let finite = x
+            .iter()
+            .enumerate()
+            .all(|(i, v)| v.is_finite() || i == 9 || i == 11);
+        if !finite || x[..4].iter().any(|&v| v <= 0.0) {
+            return Err(
+                "the serialized FMU state holds values no MusculotendonUnit can have".into(),
+            );
+        }
+        Ok(())
+    }
+}
