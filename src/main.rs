@@ -33,6 +33,55 @@ fn run(args: &[String]) -> Result<(), String> {
             }
             Ok(())
         }
+        Some("dropjump") => {
+            let fmus = fmu_dir(args);
+            if !fmus.join("FootShank.fmu").is_file()
+                || !fmus.join("MusculotendonUnit.fmu").is_file()
+            {
+                app::package::package_all(&fmus)?;
+            }
+            let mut opts = app::dropjump::Options::default();
+            if let Some(h) = value_of(args, "--step") {
+                opts.step = h.parse().map_err(|_| format!("--step {h}: not a number"))?;
+            }
+            if let Some(t) = value_of(args, "--duration") {
+                opts.duration = t
+                    .parse()
+                    .map_err(|_| format!("--duration {t}: not a number"))?;
+            }
+            for (i, a) in args.iter().enumerate() {
+                if a == "--set" {
+                    let kv = args.get(i + 1).ok_or("--set needs NAME=VALUE")?;
+                    let (k, v) = kv
+                        .split_once('=')
+                        .ok_or_else(|| format!("--set {kv}: expected NAME=VALUE"))?;
+                    opts.settings.push((k.to_string(), v.to_string()));
+                }
+            }
+            let out = value_of(args, "--out")
+                .map(PathBuf::from)
+                .unwrap_or_else(|| PathBuf::from("out"));
+            std::fs::create_dir_all(&out).map_err(|e| format!("{}: {e}", out.display()))?;
+            let table = app::dropjump::run(&fmus, &opts)?;
+            let csv = out.join("dropjump.csv");
+            table
+                .write_csv(&csv)
+                .map_err(|e| format!("{}: {e}", csv.display()))?;
+            println!("wrote {}", csv.display());
+            let leg = app::plot::LegGeometry {
+                foot_length: 0.175,
+                shank_length: 0.435,
+                path_shank_fraction: 0.65,
+                path_foot_factor: 1.07,
+                path_angle: std::f64::consts::PI / 18.0,
+            };
+            match app::plot::write_figures(&out, &table, &leg) {
+                Ok(files) => println!("wrote {} figures in {}", files.len(), out.display()),
+                Err(e) => eprintln!("figures not written: {e}"),
+            }
+            print!("{}", app::dropjump::comparison(&table));
+            Ok(())
+        }
         _ => Err(USAGE.to_string()),
     }
 }

@@ -17,11 +17,18 @@ pub struct FmuSource {
 
 pub fn sources() -> Vec<FmuSource> {
     use dropjump_fmu::fmu;
-    vec![FmuSource {
-        identifier: fmu::musculotendon_unit::interface::MODEL_IDENTIFIER,
-        model_description: fmu::musculotendon_unit::interface::MODEL_DESCRIPTION,
-        documentation: include_str!("../../docs/fmu/MusculotendonUnit.html"),
-    }]
+    vec![
+        FmuSource {
+            identifier: fmu::musculotendon_unit::interface::MODEL_IDENTIFIER,
+            model_description: fmu::musculotendon_unit::interface::MODEL_DESCRIPTION,
+            documentation: include_str!("../../docs/fmu/MusculotendonUnit.html"),
+        },
+        FmuSource {
+            identifier: fmu::foot_shank::interface::MODEL_IDENTIFIER,
+            model_description: fmu::foot_shank::interface::MODEL_DESCRIPTION,
+            documentation: include_str!("../../docs/fmu/FootShank.html"),
+        },
+    ]
 }
 
 /// The cdylib built beside this executable.

@@ -2,13 +2,15 @@
 
 use crate::fmi2::instance::{Instance, LogSink, Model, Slave};
 
+pub mod foot_shank;
 pub mod musculotendon_unit;
 
+pub use foot_shank::FootShank;
 pub use musculotendon_unit::MusculotendonUnit;
 
 /// The GUIDs this library answers to.
 pub fn guids() -> Vec<&'static str> {
-    vec![MusculotendonUnit::info().guid]
+    vec![MusculotendonUnit::info().guid, FootShank::info().guid]
 }
 
 /// An instance of the model whose GUID is `guid`; the sink comes back if there is none.
@@ -17,6 +19,8 @@ pub fn instantiate(guid: &str, sink: LogSink, logging_on: bool) -> Result<Box<dy
         Ok(Box::new(Instance::<MusculotendonUnit>::new(
             sink, logging_on,
         )))
+    } else if guid == FootShank::info().guid {
+        Ok(Box::new(Instance::<FootShank>::new(sink, logging_on)))
     } else {
         Err(sink)
     }

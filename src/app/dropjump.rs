@@ -1,0 +1,196 @@
+//! The thesis' drop jump (§5.2): FootShank.fmu and MusculotendonUnit.fmu coupled
+//! Gauss–Seidel, leg first, passing first derivatives of l_MT and F_MT the FMI 2.0 way.
+
+use super::master::Slave;
+use super::table::Table;
+use std::path::Path;
+
+pub struct Options {
+    pub step: f64,
+    pub duration: f64,
+    /// `NAME=VALUE`, NAME either plain (looked up in leg, then muscle) or `leg.NAME` / `muscle.NAME`.
+    pub settings: Vec<(String, String)>,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Options {
+            step: 1e-4,
+            duration: 0.22,
+            settings: Vec::new(),
+        }
+    }
+}
+
+const LEG_OUTPUTS: [&str; 10] = [
+    "theta1",
+    "omega1",
+    "theta2",
+    "footAngle",
+    "ankleAngle",
+    "r_MT",
+    "l_MT",
+    "v_MT",
+    "GRF",
+    "kneeHeight",
+];
+const MUSCLE_OUTPUTS: [&str; 16] = [
+    "F_MT",
+    "lambda_MT",
+    "lambda_M",
+    "lambda_CE",
+    "lambda_SE",
+    "lambda_T",
+    "phi_T",
+    "phi_SE",
+    "phi_PE",
+    "phi_CE",
+    "v_CE",
+    "epsilon_T",
+    "l_CE",
+    "E_T",
+    "E_SE",
+    "E_PE",
+];
+
+fn apply(leg: &mut Slave, muscle: &mut Slave, name: &str, value: &str) -> Result<(), String> {
+    let (target, var) = match name.split_once('.') {
+        Some(("leg", v)) => (&mut *leg, v),
+        Some(("muscle", v)) => (&mut *muscle, v),
+        Some(_) => return Err(format!("--set {name}: prefix must be leg. or muscle.")),
+        None if leg.has(name) => (&mut *leg, name),
+        None => (&mut *muscle, name),
+    };
+    let v = target.var(var)?;
+    if v.integer {
+        let x = match value {
+            "thesis" => 1,
+            "virtualWork" => 2,
+            _ => value
+                .parse()
+                .map_err(|_| format!("--set {name}={value}: not an integer"))?,
+        };
+        target.set_integer(v.vr, x)
+    } else {
+        let x: f64 = value
+            .parse()
+            .map_err(|_| format!("--set {name}={value}: not a number"))?;
+        target.set_real(v.vr, x)
+    }
+}
+
+/// Runs the coupled drop jump and records every coupling signal and internal state.
+pub fn run(fmu_dir: &Path, opts: &Options) -> Result<Table, String> {
+    if !(opts.step > 0.0 && opts.duration > 0.0) {
+        return Err(format!(
+            "step {} and duration {} must be positive",
+            opts.step, opts.duration
+        ));
+    }
+    let mut leg = Slave::load(&fmu_dir.join("FootShank.fmu"), "footShank")?;
+    let mut muscle = Slave::load(&fmu_dir.join("MusculotendonUnit.fmu"), "muscle")?;
+    let leg_vr: Vec<u32> = LEG_OUTPUTS
+        .iter()
+        .map(|n| leg.var(n).map(|v| v.vr))
+        .collect::<Result<_, _>>()?;
+    let muscle_vr: Vec<u32> = MUSCLE_OUTPUTS
+        .iter()
+        .map(|n| muscle.var(n).map(|v| v.vr))
+        .collect::<Result<_, _>>()?;
+    let (leg_l, leg_v, leg_f) = (
+        leg.var("l_MT")?.vr,
+        leg.var("v_MT")?.vr,
+        leg.var("F_MT")?.vr,
+    );
+    let (mus_l, mus_f) = (muscle.var("l_MT")?.vr, muscle.var("F_MT")?.vr);
+
+    for s in [&mut leg, &mut muscle] {
+        s.setup(0.0)?;
+        s.enter_initialization()?;
+    }
+    for (name, value) in &opts.settings {
+        apply(&mut leg, &mut muscle, name, value)?;
+    }
+    // The muscle starts at equilibrium with the leg's initial length (valid in init mode).
+    let (l0, v0) = (leg.get_real(leg_l)?, leg.get_real(leg_v)?);
+    muscle.set_real(mus_l, l0)?;
+    muscle.set_input_derivative(mus_l, v0)?;
+    muscle.exit_initialization()?;
+    let (f0, df0) = (muscle.get_real(mus_f)?, muscle.output_derivative(mus_f)?);
+    leg.set_real(leg_f, f0)?;
+    leg.set_input_derivative(leg_f, df0)?;
+    leg.exit_initialization()?;
+
+    let columns = std::iter::once("time")
+        .chain(LEG_OUTPUTS)
+        .chain(MUSCLE_OUTPUTS)
+        .map(String::from)
+        .collect();
+    let mut table = Table::new(columns);
+    let n = (opts.duration / opts.step).round() as usize;
+    let mut leg_out = vec![0.0; leg_vr.len()];
+    let mut muscle_out = vec![0.0; muscle_vr.len()];
+    let mut record = |t: f64, leg: &mut Slave, muscle: &mut Slave| -> Result<(), String> {
+        leg.get_reals(&leg_vr, &mut leg_out)?;
+        muscle.get_reals(&muscle_vr, &mut muscle_out)?;
+        table.rows.push(
+            std::iter::once(t)
+                .chain(leg_out.iter().copied())
+                .chain(muscle_out.iter().copied())
+                .collect(),
+        );
+        Ok(())
+    };
+    let mut l_prev = l0;
+    for i in 0..n {
+        let t = i as f64 * opts.step;
+        record(t, &mut leg, &mut muscle)?;
+        leg.do_step(t, opts.step)?;
+        let (l1, v1) = (leg.get_real(leg_l)?, leg.get_real(leg_v)?);
+        // Gauss–Seidel: the muscle sees the leg's new length by linear interpolation.
+        muscle.set_input_derivative(mus_l, (l1 - l_prev) / opts.step)?;
+        muscle.do_step(t, opts.step)?;
+        muscle.set_real(mus_l, l1)?;
+        muscle.set_input_derivative(mus_l, v1)?;
+        let (f, df) = (muscle.get_real(mus_f)?, muscle.output_derivative(mus_f)?);
+        leg.set_real(leg_f, f)?;
+        leg.set_input_derivative(leg_f, df)?;
+        l_prev = l1;
+    }
+    record(n as f64 * opts.step, &mut leg, &mut muscle)?;
+    Ok(table)
+}
+
+/// The Figure 18 positions: start, lowest foot angle and final, as (time, foot°, ankle°).
+pub fn key_positions(table: &Table) -> Option<[(f64, f64, f64); 3]> {
+    let t = table.column("time")?;
+    let foot = table.column("footAngle")?;
+    let ankle = table.column("ankleAngle")?;
+    let low = (0..t.len()).min_by(|&a, &b| foot[a].total_cmp(&foot[b]))?;
+    let at = |i: usize| (t[i], foot[i].to_degrees(), ankle[i].to_degrees());
+    Some([at(0), at(low), at(t.len() - 1)])
+}
+
+/// Thesis Figure 18: (foot°, ankle°) at start, lowest and final position.
+pub const THESIS_FIGURE_18: [(f64, f64); 3] = [(20.0, 6.3), (7.8, -9.7), (19.7, 6.0)];
+
+pub fn comparison(table: &Table) -> String {
+    let Some(rows) = key_positions(table) else {
+        return "no footAngle/ankleAngle recorded".into();
+    };
+    let mut s = String::from("position   t [s]    foot [°] (thesis)   ankle [°] (thesis)\n");
+    for ((name, (t, f, a)), (tf, ta)) in ["start", "lowest", "final"]
+        .iter()
+        .zip(rows)
+        .zip(THESIS_FIGURE_18)
+    {
+        s += &format!("{name:<8} {t:7.4}   {f:7.2} ({tf:5.1})      {a:7.2} ({ta:5.1})\n");
+    }
+    if let Some(f) = table.column("F_MT") {
+        s += &format!(
+            "peak F_MT = {:.0} N\n",
+            f.iter().cloned().fold(f64::MIN, f64::max)
+        );
+    }
+    s
+}

@@ -1,0 +1,198 @@
+//! A small FMI 2.0 co-simulation master on the `fmi` crate: it opens `.fmu` files, loads
+//! their shared libraries and drives them only through the C API, like any other master.
+//! The `fmi` crate's safe instance has no calls for input and output derivatives, so this
+//! wraps its raw bindings; this module is the master's thin FFI layer.
+
+use fmi::fmi2::binding as raw;
+use fmi::fmi2::import::Fmi2Import;
+use fmi::fmi2::schema::ScalarVariableElement;
+use fmi::traits::FmiImport;
+use std::ffi::CString;
+use std::path::Path;
+
+pub struct Slave {
+    name: String,
+    import: Fmi2Import,
+    binding: raw::Fmi2Binding,
+    component: raw::fmi2Component,
+    _callbacks: Box<raw::fmi2CallbackFunctions>,
+}
+
+/// A variable of a slave, by name: its value reference and whether it is Integer-like.
+#[derive(Debug, Clone, Copy)]
+pub struct Var {
+    pub vr: u32,
+    pub integer: bool,
+}
+
+impl Slave {
+    /// Unpacks `path`, loads its co-simulation binary and instantiates it.
+    pub fn load(path: &Path, instance_name: &str) -> Result<Slave, String> {
+        let import: Fmi2Import =
+            fmi::import::from_path(path).map_err(|e| format!("{}: {e}", path.display()))?;
+        let md = import.model_description();
+        let cs = md
+            .co_simulation
+            .as_ref()
+            .ok_or_else(|| format!("{}: not a co-simulation FMU", path.display()))?;
+        let binding = import
+            .binding(&cs.model_identifier)
+            .map_err(|e| format!("{}: {e}", path.display()))?;
+        let callbacks = Box::new(raw::fmi2CallbackFunctions {
+            logger: Some(raw::logger::callback_logger_handler),
+            allocateMemory: Some(libc_calloc),
+            freeMemory: Some(libc_free),
+            stepFinished: None,
+            componentEnvironment: std::ptr::null_mut(),
+        });
+        let name = CString::new(instance_name).map_err(|e| e.to_string())?;
+        let guid = CString::new(md.guid.as_str()).map_err(|e| e.to_string())?;
+        let resources =
+            CString::new(import.canonical_resource_path_string()).map_err(|e| e.to_string())?;
+        // SAFETY: all strings are NUL-terminated and outlive the call; the callbacks box
+        // lives as long as the instance.
+        let component = unsafe {
+            binding.fmi2Instantiate(
+                name.as_ptr(),
+                raw::fmi2Type_fmi2CoSimulation,
+                guid.as_ptr(),
+                resources.as_ptr(),
+                &*callbacks,
+                0,
+                0,
+            )
+        };
+        if component.is_null() {
+            return Err(format!("{}: fmi2Instantiate returned NULL", path.display()));
+        }
+        Ok(Slave {
+            name: instance_name.to_string(),
+            import,
+            binding,
+            component,
+            _callbacks: callbacks,
+        })
+    }
+
+    pub fn var(&self, name: &str) -> Result<Var, String> {
+        let v = self
+            .import
+            .model_description()
+            .model_variable_by_name(name)
+            .map_err(|_| format!("{} has no variable {name}", self.name))?;
+        let integer = matches!(
+            v.elem,
+            ScalarVariableElement::Integer(_) | ScalarVariableElement::Enumeration
+        );
+        Ok(Var {
+            vr: v.value_reference,
+            integer,
+        })
+    }
+
+    pub fn has(&self, name: &str) -> bool {
+        self.import
+            .model_description()
+            .model_variable_by_name(name)
+            .is_ok()
+    }
+
+    fn check(&self, status: raw::fmi2Status, what: &str) -> Result<(), String> {
+        if status == raw::fmi2Status_fmi2OK || status == raw::fmi2Status_fmi2Warning {
+            Ok(())
+        } else {
+            Err(format!("{}: {what} returned status {status}", self.name))
+        }
+    }
+
+    pub fn setup(&mut self, start: f64) -> Result<(), String> {
+        // SAFETY: component from fmi2Instantiate of this binding.
+        let s = unsafe {
+            self.binding
+                .fmi2SetupExperiment(self.component, 0, 0.0, start, 0, 0.0)
+        };
+        self.check(s, "fmi2SetupExperiment")
+    }
+
+    pub fn enter_initialization(&mut self) -> Result<(), String> {
+        let s = unsafe { self.binding.fmi2EnterInitializationMode(self.component) };
+        self.check(s, "fmi2EnterInitializationMode")
+    }
+
+    pub fn exit_initialization(&mut self) -> Result<(), String> {
+        let s = unsafe { self.binding.fmi2ExitInitializationMode(self.component) };
+        self.check(s, "fmi2ExitInitializationMode")
+    }
+
+    pub fn set_real(&mut self, vr: u32, value: f64) -> Result<(), String> {
+        let s = unsafe { self.binding.fmi2SetReal(self.component, &vr, 1, &value) };
+        self.check(s, &format!("fmi2SetReal(vr {vr} = {value})"))
+    }
+
+    pub fn set_integer(&mut self, vr: u32, value: i32) -> Result<(), String> {
+        let s = unsafe { self.binding.fmi2SetInteger(self.component, &vr, 1, &value) };
+        self.check(s, &format!("fmi2SetInteger(vr {vr} = {value})"))
+    }
+
+    /// Reads `vrs` into `out` (same length).
+    pub fn get_reals(&mut self, vrs: &[u32], out: &mut [f64]) -> Result<(), String> {
+        assert_eq!(vrs.len(), out.len());
+        let s = unsafe {
+            self.binding
+                .fmi2GetReal(self.component, vrs.as_ptr(), vrs.len(), out.as_mut_ptr())
+        };
+        self.check(s, "fmi2GetReal")
+    }
+
+    pub fn get_real(&mut self, vr: u32) -> Result<f64, String> {
+        let mut x = [0.0];
+        self.get_reals(&[vr], &mut x)?;
+        Ok(x[0])
+    }
+
+    pub fn set_input_derivative(&mut self, vr: u32, value: f64) -> Result<(), String> {
+        let s = unsafe {
+            self.binding
+                .fmi2SetRealInputDerivatives(self.component, &vr, 1, &1, &value)
+        };
+        self.check(s, "fmi2SetRealInputDerivatives")
+    }
+
+    pub fn output_derivative(&mut self, vr: u32) -> Result<f64, String> {
+        let mut x = 0.0;
+        let s = unsafe {
+            self.binding
+                .fmi2GetRealOutputDerivatives(self.component, &vr, 1, &1, &mut x)
+        };
+        self.check(s, "fmi2GetRealOutputDerivatives")?;
+        Ok(x)
+    }
+
+    pub fn do_step(&mut self, t: f64, h: f64) -> Result<(), String> {
+        let s = unsafe { self.binding.fmi2DoStep(self.component, t, h, 1) };
+        self.check(s, &format!("fmi2DoStep(t = {t}, h = {h})"))
+    }
+}
+
+impl Drop for Slave {
+    fn drop(&mut self) {
+        // SAFETY: the component is freed once, here.
+        unsafe { self.binding.fmi2FreeInstance(self.component) };
+    }
+}
+
+unsafe extern "C" fn libc_calloc(n: usize, size: usize) -> *mut std::ffi::c_void {
+    // These FMUs declare canNotUseMemoryManagementFunctions; a zeroed Vec leak would do,
+    // but the standard wants calloc semantics, so ask the C library.
+    unsafe extern "C" {
+        fn calloc(n: usize, size: usize) -> *mut std::ffi::c_void;
+    }
+    unsafe { calloc(n, size) }
+}
+
+unsafe extern "C" fn libc_free(p: *mut std::ffi::c_void) {
+    unsafe extern "C" {
+        fn free(p: *mut std::ffi::c_void);
+    }
+    unsafe { free(p) }
+}

@@ -1,0 +1,451 @@
+//! `FootShank.fmu`: the leg of `crate::foot_shank` behind the FMI layer.
+
+use crate::fmi2::instance::{Model, StepError};
+use crate::fmi2::state;
+use crate::fmi2::variables::ModelInfo;
+use crate::foot_shank::{Leg, MusclePath, OutOfReach, Segments, TorqueModel};
+use crate::ode::{Integrator, Rhs};
+
+pub mod interface {
+    include!(concat!(env!("OUT_DIR"), "/FootShank.rs"));
+}
+use interface::{start, torquemodel, vr};
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct FootShank {
+    leg: Leg,
+    theta1_start: f64,
+    v_knee_start: f64,
+    /// The input F(t) = force + rate · (t − time).
+    force: f64,
+    force_rate: f64,
+    theta1: f64,
+    omega1: f64,
+    /// θ̈1 at the current time, with the force the last step ended with.
+    alpha1: f64,
+    time: f64,
+    integrator: Integrator,
+    initialized: bool,
+    /// Thigh and HAT masses, kept apart for fmi2GetReal; the leg sees their sum.
+    m_thigh_hat: (f64, f64),
+}
+
+struct Motion<'a> {
+    leg: &'a Leg,
+    force: f64,
+    force_rate: f64,
+    t0: f64,
+}
+
+impl Rhs<2> for Motion<'_> {
+    type Error = OutOfReach;
+    fn eval(&mut self, t: f64, y: &[f64; 2]) -> Result<[f64; 2], OutOfReach> {
+        let f = self.force + self.force_rate * (t - self.t0);
+        Ok([y[1], self.leg.acceleration(y[0], y[1], f)?])
+    }
+}
+
+fn positive(name: &str, unit: &str, x: f64) -> Result<f64, String> {
+    if x.is_finite() && x > 0.0 {
+        Ok(x)
+    } else {
+        Err(format!("{name} = {x} {unit} must be finite and positive"))
+    }
+}
+
+fn non_negative(name: &str, unit: &str, x: f64) -> Result<f64, String> {
+    if x.is_finite() && x >= 0.0 {
+        Ok(x)
+    } else {
+        Err(format!(
+            "{name} = {x} {unit} must be finite and not negative"
+        ))
+    }
+}
+
+impl FootShank {
+    /// θ1 and θ̇1 at ground contact: the knee moves straight down at v_knee_start.
+    fn contact_state(&self) -> Result<(f64, f64), String> {
+        let k = self.leg.kinematics(self.theta1_start).map_err(|_| {
+            format!(
+                "theta1_start = {} rad ({:.3}°) is outside the geometry: acos(−l_foot/l_shank·cos θ1) of Eq. 21 has no solution or the ankle is not above the ground",
+                self.theta1_start,
+                self.theta1_start.to_degrees()
+            )
+        })?;
+        Ok((
+            self.theta1_start,
+            -self.v_knee_start / self.leg.knee_rate(&k),
+        ))
+    }
+
+    /// After initialization θ1 only holds values the geometry accepted (steps that leave it
+    /// are discarded); before, parameters set one by one may be inconsistent for a while.
+    fn kinematics(&self) -> Option<crate::foot_shank::Kinematics> {
+        self.leg.kinematics(self.theta1).ok()
+    }
+
+    fn sync_before_initialization(&mut self) {
+        if !self.initialized {
+            if let Ok((t, w)) = self.contact_state() {
+                self.theta1 = t;
+                self.omega1 = w;
+                self.alpha1 = self.leg.acceleration(t, w, self.force).unwrap_or(0.0);
+            }
+        }
+    }
+}
+
+impl Model for FootShank {
+    fn info() -> &'static ModelInfo {
+        &interface::INFO
+    }
+
+    fn new() -> Self {
+        let leg = Leg {
+            segments: Segments {
+                foot_mass: start::M_FOOT,
+                foot_com: start::LC_FOOT,
+                foot_length: start::L_FOOT,
+                foot_inertia: start::J_FOOT,
+                shank_mass: start::M_SHANK,
+                shank_com: start::LC_SHANK,
+                shank_length: start::L_SHANK,
+                shank_inertia: start::J_SHANK,
+                knee_mass: start::M_THIGH + start::M_HAT,
+                gravity: start::G,
+            },
+            path: MusclePath {
+                shank_fraction: start::PATH_SHANK_FRACTION,
+                angle: start::PATH_ANGLE,
+                foot_factor: start::PATH_FOOT_FACTOR,
+            },
+            torque_model: TorqueModel::Thesis,
+            legs: start::N_LEGS,
+        };
+        let mut m = FootShank {
+            leg,
+            theta1_start: start::THETA1_START,
+            v_knee_start: start::V_KNEE_START,
+            force: start::F_MT,
+            force_rate: 0.0,
+            theta1: start::THETA1_START,
+            omega1: 0.0,
+            alpha1: 0.0,
+            time: 0.0,
+            integrator: Integrator::new(start::TOLERANCE),
+            initialized: false,
+            m_thigh_hat: (start::M_THIGH, start::M_HAT),
+        };
+        m.sync_before_initialization();
+        m
+    }
+
+    fn get_real(&mut self, r: u32) -> f64 {
+        self.sync_before_initialization();
+        let s = self.leg.segments;
+        let geometric = || -> Option<f64> {
+            let k = self.kinematics()?;
+            let (foot, ankle) = Leg::joint_angles(&k);
+            let (l, dl) = self.leg.mt_length(&k);
+            Some(match r {
+                vr::L_MT => l,
+                vr::V_MT => dl * self.omega1,
+                vr::THETA2 => k.theta2,
+                vr::FOOTANGLE => foot,
+                vr::ANKLEANGLE => ankle,
+                vr::R_MT => Leg::moment_arm(&k),
+                vr::GRF => self
+                    .leg
+                    .ground_reaction(self.theta1, self.omega1, self.alpha1)
+                    .ok()?,
+                _ => self.leg.knee_height(&k),
+            })
+        };
+        match r {
+            vr::TIME => self.time,
+            vr::F_MT => self.force,
+            vr::L_MT
+            | vr::V_MT
+            | vr::THETA2
+            | vr::FOOTANGLE
+            | vr::ANKLEANGLE
+            | vr::R_MT
+            | vr::GRF
+            | vr::KNEEHEIGHT => {
+                // Only while inconsistent parameters are being set in initialization mode.
+                geometric().unwrap_or(0.0)
+            }
+            vr::THETA1 => self.theta1,
+            vr::OMEGA1 => self.omega1,
+            vr::DER_OMEGA1 => self.alpha1,
+            vr::M_FOOT => s.foot_mass,
+            vr::LC_FOOT => s.foot_com,
+            vr::L_FOOT => s.foot_length,
+            vr::J_FOOT => s.foot_inertia,
+            vr::M_SHANK => s.shank_mass,
+            vr::LC_SHANK => s.shank_com,
+            vr::L_SHANK => s.shank_length,
+            vr::J_SHANK => s.shank_inertia,
+            vr::M_THIGH => self.m_thigh_hat.0,
+            vr::M_HAT => self.m_thigh_hat.1,
+            vr::G => s.gravity,
+            vr::PATH_SHANK_FRACTION => self.leg.path.shank_fraction,
+            vr::PATH_ANGLE => self.leg.path.angle,
+            vr::PATH_FOOT_FACTOR => self.leg.path.foot_factor,
+            vr::THETA1_START => self.theta1_start,
+            vr::V_KNEE_START => self.v_knee_start,
+            vr::TOLERANCE => self.integrator.tolerance,
+            _ => unreachable!("value reference {r} is checked by the FMI layer"),
+        }
+    }
+
+    fn set_real(&mut self, r: u32, x: f64) -> Result<(), String> {
+        let s = &mut self.leg.segments;
+        match r {
+            vr::F_MT => {
+                if !x.is_finite() {
+                    return Err(format!("F_MT = {x} N is not finite"));
+                }
+                self.force = x;
+            }
+            vr::M_FOOT => s.foot_mass = positive("m_foot", "kg", x)?,
+            vr::LC_FOOT => s.foot_com = non_negative("lc_foot", "m", x)?,
+            vr::L_FOOT => s.foot_length = positive("l_foot", "m", x)?,
+            vr::J_FOOT => s.foot_inertia = non_negative("J_foot", "kg m²", x)?,
+            vr::M_SHANK => s.shank_mass = positive("m_shank", "kg", x)?,
+            vr::LC_SHANK => s.shank_com = non_negative("lc_shank", "m", x)?,
+            vr::L_SHANK => s.shank_length = positive("l_shank", "m", x)?,
+            vr::J_SHANK => s.shank_inertia = non_negative("J_shank", "kg m²", x)?,
+            vr::M_THIGH => {
+                self.m_thigh_hat.0 = non_negative("m_thigh", "kg", x)?;
+                s.knee_mass = self.m_thigh_hat.0 + self.m_thigh_hat.1;
+            }
+            vr::M_HAT => {
+                self.m_thigh_hat.1 = non_negative("m_HAT", "kg", x)?;
+                s.knee_mass = self.m_thigh_hat.0 + self.m_thigh_hat.1;
+            }
+            vr::G => s.gravity = non_negative("g", "m/s²", x)?,
+            vr::PATH_SHANK_FRACTION => {
+                self.leg.path.shank_fraction = positive("path_shank_fraction", "", x)?
+            }
+            vr::PATH_ANGLE => {
+                if !x.is_finite() {
+                    return Err(format!("path_angle = {x} rad is not finite"));
+                }
+                self.leg.path.angle = x;
+            }
+            vr::PATH_FOOT_FACTOR => {
+                self.leg.path.foot_factor = positive("path_foot_factor", "", x)?
+            }
+            vr::THETA1_START => {
+                if !x.is_finite() {
+                    return Err(format!("theta1_start = {x} rad is not finite"));
+                }
+                self.theta1_start = x;
+            }
+            vr::V_KNEE_START => self.v_knee_start = non_negative("v_knee_start", "m/s", x)?,
+            vr::TOLERANCE => {
+                if !(x > 0.0 && x < 1.0) {
+                    return Err(format!("tolerance = {x} must be in (0, 1)"));
+                }
+                self.integrator = Integrator::new(x);
+            }
+            _ => return Err(format!("value reference {r} is not settable")),
+        }
+        Ok(())
+    }
+
+    fn get_integer(&mut self, r: u32) -> i32 {
+        match r {
+            vr::TORQUEMODEL => match self.leg.torque_model {
+                TorqueModel::Thesis => torquemodel::THESIS,
+                TorqueModel::VirtualWork => torquemodel::VIRTUALWORK,
+            },
+            vr::N_LEGS => self.leg.legs as i32,
+            _ => unreachable!("value reference {r} is checked by the FMI layer"),
+        }
+    }
+
+    fn set_integer(&mut self, r: u32, x: i32) -> Result<(), String> {
+        match r {
+            vr::TORQUEMODEL => {
+                self.leg.torque_model = match x {
+                    torquemodel::THESIS => TorqueModel::Thesis,
+                    torquemodel::VIRTUALWORK => TorqueModel::VirtualWork,
+                    _ => {
+                        return Err(format!(
+                            "torqueModel = {x} is not an item (1 = thesis, 2 = virtualWork)"
+                        ))
+                    }
+                }
+            }
+            vr::N_LEGS => {
+                if x < 1 {
+                    return Err(format!("n_legs = {x} must be at least 1"));
+                }
+                self.leg.legs = x as f64;
+            }
+            _ => return Err(format!("value reference {r} is not an Integer parameter")),
+        }
+        Ok(())
+    }
+
+    fn exit_initialization(&mut self, time: f64) -> Result<(), String> {
+        let (t, w) = self.contact_state()?;
+        self.theta1 = t;
+        self.omega1 = w;
+        self.alpha1 = self
+            .leg
+            .acceleration(t, w, self.force)
+            .map_err(|e| format!("θ1 = {} is out of reach", e.theta1))?;
+        self.time = time;
+        self.initialized = true;
+        Ok(())
+    }
+
+    fn set_input_derivative(&mut self, r: u32, x: f64) -> Result<(), String> {
+        if r != vr::F_MT {
+            return Err(format!("value reference {r} is not an input"));
+        }
+        if !x.is_finite() {
+            return Err(format!("dF_MT/dt = {x} N/s is not finite"));
+        }
+        self.force_rate = x;
+        Ok(())
+    }
+
+    fn output_derivative(&mut self, r: u32) -> Result<f64, String> {
+        let k = self.kinematics().ok_or("θ1 is outside the geometry")?;
+        match r {
+            vr::L_MT => Ok(self.leg.mt_length(&k).1 * self.omega1),
+            vr::THETA1 => Ok(self.omega1),
+            vr::OMEGA1 => Ok(self.alpha1),
+            _ => Err(format!(
+                "value reference {r}: output derivatives are provided for l_MT, theta1 and omega1"
+            )),
+        }
+    }
+
+    fn do_step(&mut self, t: f64, h: f64) -> Result<Option<String>, StepError> {
+        let mut motion = Motion {
+            leg: &self.leg,
+            force: self.force,
+            force_rate: self.force_rate,
+            t0: t,
+        };
+        let mut integrator = self.integrator;
+        let y0 = [self.theta1, self.omega1];
+        let dy0 = [self.omega1, self.alpha1];
+        let reach = |e: OutOfReach| {
+            StepError::Discard(format!(
+                "the step from t = {t} s over {h} s would carry θ1 to {} rad, past the reach of the knee constraint (Eq. 21)",
+                e.theta1
+            ))
+        };
+        let (y, dy) = integrator
+            .advance(&mut motion, t, h, y0, dy0)
+            .map_err(reach)?;
+        self.leg.kinematics(y[0]).map_err(reach)?;
+        self.theta1 = y[0];
+        self.omega1 = y[1];
+        self.alpha1 = dy[1];
+        self.force += self.force_rate * h;
+        self.integrator = integrator;
+        self.time = t + h;
+        Ok(None)
+    }
+
+    fn write_state(&self, w: &mut state::Writer) {
+        let s = &self.leg.segments;
+        let p = &self.leg.path;
+        for x in [
+            s.foot_mass,
+            s.foot_com,
+            s.foot_length,
+            s.foot_inertia,
+            s.shank_mass,
+            s.shank_com,
+            s.shank_length,
+            s.shank_inertia,
+            self.m_thigh_hat.0,
+            self.m_thigh_hat.1,
+            s.gravity,
+            p.shank_fraction,
+            p.angle,
+            p.foot_factor,
+            self.leg.legs,
+            self.theta1_start,
+            self.v_knee_start,
+            self.force,
+            self.force_rate,
+            self.theta1,
+            self.omega1,
+            self.alpha1,
+            self.time,
+            self.integrator.tolerance,
+            self.integrator.step_hint,
+        ] {
+            w.put_f64(x);
+        }
+        w.put_u8(
+            matches!(self.leg.torque_model, TorqueModel::VirtualWork) as u8
+                | (self.initialized as u8) << 1,
+        );
+    }
+
+    fn read_state(&mut self, r: &mut state::Reader) -> Result<(), String> {
+        let mut x = [0.0; 25];
+        for slot in &mut x {
+            *slot = r.get_f64()?;
+        }
+        let flags = r.get_u8()?;
+        if x.iter().enumerate().any(|(i, v)| !v.is_finite() && i != 24) {
+            return Err("the serialized FMU state holds non-finite values".into());
+        }
+        let s = &mut self.leg.segments;
+        [
+            s.foot_mass,
+            s.foot_com,
+            s.foot_length,
+            s.foot_inertia,
+            s.shank_mass,
+            s.shank_com,
+            s.shank_length,
+            s.shank_inertia,
+        ] = x[..8].try_into().unwrap();
+        self.m_thigh_hat = (x[8], x[9]);
+        s.knee_mass = x[8] + x[9];
+        s.gravity = x[10];
+        self.leg.path = MusclePath {
+            shank_fraction: x[11],
+            angle: x[12],
+            foot_factor: x[13],
+        };
+        self.leg.legs = x[14];
+        [
+            self.theta1_start,
+            self.v_knee_start,
+            self.force,
+            self.force_rate,
+            self.theta1,
+            self.omega1,
+            self.alpha1,
+            self.time,
+        ] = x[15..23].try_into().unwrap();
+        self.integrator = Integrator {
+            tolerance: x[23],
+            step_hint: x[24],
+        };
+        self.leg.torque_model = if flags & 1 != 0 {
+            TorqueModel::VirtualWork
+        } else {
+            TorqueModel::Thesis
+        };
+        self.initialized = flags & 2 != 0;
+        self.leg
+            .kinematics(self.theta1)
+            .map_err(|_| "the serialized θ1 is outside the geometry".to_string())?;
+        Ok(())
+    }
+}

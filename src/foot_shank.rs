@@ -1,0 +1,343 @@
+//! The thesis' one-degree-of-freedom foot–shank model (§5.1, Appendix 1): foot (1) and
+//! shank (2) of both legs, thigh and HAT as one point mass at the knee, the toe pinned to
+//! the ground and the knee held horizontally above the toe, so θ2 follows from θ1 (Eq. 21).
+//! The equation of motion in θ1 comes from the Lagrangian (Eq. 22):
+//! M(θ1) θ̈1 + C(θ1) θ̇1² + G(θ1) = Q, with M = Σ m p′², C = Σ m p′ p″ over the coordinates p(θ1).
+
+/// Masses, lengths and inertias of Table 3 (both legs together) and gravity.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Segments {
+    pub foot_mass: f64,
+    /// l_c1, toe to foot centre of mass [m]
+    pub foot_com: f64,
+    /// l_1, toe to ankle [m]
+    pub foot_length: f64,
+    /// J_1 about the foot's centre of mass [kg m²]
+    pub foot_inertia: f64,
+    pub shank_mass: f64,
+    /// l_c2, ankle to shank centre of mass [m]
+    pub shank_com: f64,
+    /// l_2, ankle to knee [m]
+    pub shank_length: f64,
+    pub shank_inertia: f64,
+    /// m_3 + m_4, thigh and HAT as a point mass at the knee [kg]
+    pub knee_mass: f64,
+    pub gravity: f64,
+}
+
+/// The soleus path of the Appendix's `l_MT`: from a point on the shank at
+/// `shank_fraction · l_2` above the ankle to the heel at `foot_factor · l_1` from the toe,
+/// `angle` below the foot line.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MusclePath {
+    /// LMTL = 0.65
+    pub shank_fraction: f64,
+    /// CMTA = π/18
+    pub angle: f64,
+    /// FMTF = 1.07
+    pub foot_factor: f64,
+}
+
+/// How the muscle force enters the equation of motion.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum TorqueModel {
+    /// The Appendix: potential `n · Moment · θ2` with Moment = F · r_MT held constant,
+    /// so Q = −n F r_MT dθ2/dθ1. This produced the published results.
+    Thesis,
+    /// Q = −n F ∂l_MT/∂θ1: the virtual work of the muscle along its own path.
+    VirtualWork,
+}
+
+/// Foot angle offset of Eq. 19: the sole is 34° below the toe–ankle line.
+pub const SOLE_OFFSET: f64 = 34.0 * std::f64::consts::PI / 180.0;
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Leg {
+    pub segments: Segments,
+    pub path: MusclePath,
+    pub torque_model: TorqueModel,
+    pub legs: f64,
+}
+
+/// Position-level quantities at one θ1.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Kinematics {
+    pub theta1: f64,
+    pub theta2: f64,
+    /// dθ2/dθ1 and d²θ2/dθ1²
+    pub g1: f64,
+    pub g2: f64,
+}
+
+/// θ1 at which the knee constraint has no solution, or the ankle would leave the upper half-plane.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct OutOfReach {
+    pub theta1: f64,
+}
+
+impl Leg {
+    /// θ2 = acos(−l1/l2 cos θ1), Eq. 21, and its derivatives.
+    pub fn kinematics(&self, theta1: f64) -> Result<Kinematics, OutOfReach> {
+        let s = &self.segments;
+        let ratio = s.foot_length / s.shank_length;
+        let c2 = -ratio * theta1.cos();
+        if !(theta1 > 0.0 && theta1 < std::f64::consts::PI) || !(c2.abs() < 1.0 - 1e-9) {
+            return Err(OutOfReach { theta1 });
+        }
+        let theta2 = c2.acos();
+        let (s1, co1) = theta1.sin_cos();
+        let s2 = theta2.sin();
+        let g1 = -ratio * s1 / s2;
+        let g2 = -ratio * (co1 * s2 - s1 * c2 * g1) / (s2 * s2);
+        Ok(Kinematics {
+            theta1,
+            theta2,
+            g1,
+            g2,
+        })
+    }
+
+    /// The MT length of the Appendix's `l_MT` and its derivative dl_MT/dθ1.
+    pub fn mt_length(&self, k: &Kinematics) -> (f64, f64) {
+        let (s, p) = (&self.segments, &self.path);
+        let (l1, l2) = (s.foot_length, s.shank_length);
+        let (a, b) = (p.shank_fraction * l2, p.foot_factor * l1);
+        let (s1, c1) = k.theta1.sin_cos();
+        let (s2, c2) = k.theta2.sin_cos();
+        let (sh, ch) = (k.theta1 - p.angle).sin_cos();
+        let x = l1 * c1 + a * c2 - b * ch;
+        let y = l1 * s1 + a * s2 - b * sh;
+        let dx = -l1 * s1 - a * s2 * k.g1 + b * sh;
+        let dy = l1 * c1 + a * c2 * k.g1 - b * ch;
+        let l = x.hypot(y);
+        (l, (x * dx + y * dy) / l)
+    }
+
+    /// Foot angle (Eq. 19) and ankle angle (Eq. 20), in rad.
+    pub fn joint_angles(k: &Kinematics) -> (f64, f64) {
+        let foot = k.theta1 - SOLE_OFFSET;
+        (foot, foot + std::f64::consts::FRAC_PI_2 - k.theta2)
+    }
+
+    /// Soleus moment arm r_MT [m], Eq. 23 with the Appendix's fit
+    /// `−func = 0.0413893 − 0.000236548 θ − 5.55314e-6 θ²`, θ the ankle angle in degrees.
+    pub fn moment_arm(k: &Kinematics) -> f64 {
+        let ankle = Self::joint_angles(k).1.to_degrees();
+        0.0413893 - 0.000236548 * ankle - 5.55314e-6 * ankle * ankle
+    }
+
+    /// Generalized force of the muscle on θ1 for a force F in each leg's soleus.
+    pub fn muscle_torque(&self, k: &Kinematics, force: f64) -> f64 {
+        match self.torque_model {
+            TorqueModel::Thesis => -self.legs * force * Self::moment_arm(k) * k.g1,
+            TorqueModel::VirtualWork => -self.legs * force * self.mt_length(k).1,
+        }
+    }
+
+    /// (mass, p′, p″) of every translating coordinate: shank centre x and y, knee y.
+    fn coordinates(&self, k: &Kinematics) -> [(f64, f64, f64); 3] {
+        let s = &self.segments;
+        let (s1, c1) = k.theta1.sin_cos();
+        let (s2, c2) = k.theta2.sin_cos();
+        let (g1, g2) = (k.g1, k.g2);
+        let along = |len: f64| {
+            let xp = -s.foot_length * s1 - len * s2 * g1;
+            let xpp = -s.foot_length * c1 - len * (c2 * g1 * g1 + s2 * g2);
+            let yp = s.foot_length * c1 + len * c2 * g1;
+            let ypp = -s.foot_length * s1 + len * (-s2 * g1 * g1 + c2 * g2);
+            (xp, xpp, yp, ypp)
+        };
+        let (sxp, sxpp, syp, sypp) = along(s.shank_com);
+        let (_, _, kyp, kypp) = along(s.shank_length);
+        [
+            (s.shank_mass, sxp, sxpp),
+            (s.shank_mass, syp, sypp),
+            (s.knee_mass, kyp, kypp),
+        ]
+    }
+
+    /// θ̈1 for θ1, θ̇1 and a muscle force F [N] per leg.
+    pub fn acceleration(&self, theta1: f64, omega: f64, force: f64) -> Result<f64, OutOfReach> {
+        let k = self.kinematics(theta1)?;
+        let s = &self.segments;
+        let foot = s.foot_inertia + s.foot_mass * s.foot_com * s.foot_com;
+        let mut inertia = foot + s.shank_inertia * k.g1 * k.g1;
+        let mut coriolis = s.shank_inertia * k.g1 * k.g2;
+        let c = self.coordinates(&k);
+        for (m, p, pp) in c {
+            inertia += m * p * p;
+            coriolis += m * p * pp;
+        }
+        let gravity = s.gravity
+            * (s.foot_mass * s.foot_com * theta1.cos()
+                + s.shank_mass * c[1].1
+                + s.knee_mass * c[2].1);
+        Ok((self.muscle_torque(&k, force) - gravity - coriolis * omega * omega) / inertia)
+    }
+
+    /// Kinetic and gravitational energy [J] (gravity from the toe's height).
+    pub fn energy(&self, theta1: f64, omega: f64) -> Result<(f64, f64), OutOfReach> {
+        let k = self.kinematics(theta1)?;
+        let s = &self.segments;
+        let foot = s.foot_inertia + s.foot_mass * s.foot_com * s.foot_com;
+        let mut inertia = foot + s.shank_inertia * k.g1 * k.g1;
+        for (m, p, _) in self.coordinates(&k) {
+            inertia += m * p * p;
+        }
+        let (s1, s2) = (theta1.sin(), k.theta2.sin());
+        let height = s.foot_mass * s.foot_com * s1
+            + s.shank_mass * (s.foot_length * s1 + s.shank_com * s2)
+            + s.knee_mass * (s.foot_length * s1 + s.shank_length * s2);
+        Ok((0.5 * inertia * omega * omega, s.gravity * height))
+    }
+
+    /// Knee height above the ground [m].
+    pub fn knee_height(&self, k: &Kinematics) -> f64 {
+        self.segments.foot_length * k.theta1.sin() + self.segments.shank_length * k.theta2.sin()
+    }
+
+    /// dy_knee/dθ1, to turn a vertical knee velocity into θ̇1.
+    pub fn knee_rate(&self, k: &Kinematics) -> f64 {
+        self.coordinates(k)[2].1
+    }
+
+    /// Vertical ground reaction at the toe [N]: Σ m (ÿ + g) over foot, shank and knee mass.
+    pub fn ground_reaction(&self, theta1: f64, omega: f64, alpha: f64) -> Result<f64, OutOfReach> {
+        let k = self.kinematics(theta1)?;
+        let s = &self.segments;
+        let (s1, c1) = theta1.sin_cos();
+        let foot_y = s.foot_com * (c1 * alpha - s1 * omega * omega);
+        let c = self.coordinates(&k);
+        let shank_y = c[1].1 * alpha + c[1].2 * omega * omega;
+        let knee_y = c[2].1 * alpha + c[2].2 * omega * omega;
+        Ok(s.foot_mass * (foot_y + s.gravity)
+            + s.shank_mass * (shank_y + s.gravity)
+            + s.knee_mass * (knee_y + s.gravity))
+    }
+}
+
+#[cfg(test)]
+pub(crate) mod tests {
+    use super::*;
+    use crate::ode::{Integrator, Rhs};
+
+    pub fn thesis_leg(torque_model: TorqueModel) -> Leg {
+        Leg {
+            segments: Segments {
+                foot_mass: 2.2,
+                foot_com: 0.095,
+                foot_length: 0.175,
+                foot_inertia: 0.008,
+                shank_mass: 7.5,
+                shank_com: 0.274,
+                shank_length: 0.435,
+                shank_inertia: 0.065,
+                knee_mass: 15.15 + 51.22,
+                gravity: 9.81,
+            },
+            path: MusclePath {
+                shank_fraction: 0.65,
+                angle: std::f64::consts::PI / 18.0,
+                foot_factor: 1.07,
+            },
+            torque_model,
+            legs: 2.0,
+        }
+    }
+
+    #[test]
+    fn start_position_gives_the_thesis_angles_and_length() {
+        let leg = thesis_leg(TorqueModel::Thesis);
+        let k = leg.kinematics(54f64.to_radians()).unwrap();
+        let (foot, ankle) = Leg::joint_angles(&k);
+        assert!(
+            (foot.to_degrees() - 20.0).abs() < 1e-9,
+            "Figure 18: foot 20.0°"
+        );
+        assert!(
+            (ankle.to_degrees() - 6.3).abs() < 0.05,
+            "Figure 18: ankle 6.3°, got {}",
+            ankle.to_degrees()
+        );
+        let (l, _) = leg.mt_length(&k);
+        assert!((l - 0.3028).abs() < 1e-4, "§4.2: l_MT = 0.3028 m, got {l}");
+        let omega = -0.27 * 9.81f64.sqrt() / leg.knee_rate(&k);
+        assert!(
+            (omega.to_degrees() + 353.0).abs() < 0.5,
+            "§5.2: foot turns at −353 °/s, got {}",
+            omega.to_degrees()
+        );
+    }
+
+    #[test]
+    fn path_derivatives_match_finite_differences() {
+        let leg = thesis_leg(TorqueModel::VirtualWork);
+        let t = 0.9;
+        let h = 1e-6;
+        let k = leg.kinematics(t).unwrap();
+        let (kp, km) = (
+            leg.kinematics(t + h).unwrap(),
+            leg.kinematics(t - h).unwrap(),
+        );
+        assert!(((kp.theta2 - km.theta2) / (2.0 * h) - k.g1).abs() < 1e-7);
+        assert!(((kp.g1 - km.g1) / (2.0 * h) - k.g2).abs() < 1e-6);
+        let fd = (leg.mt_length(&kp).0 - leg.mt_length(&km).0) / (2.0 * h);
+        assert!((fd - leg.mt_length(&k).1).abs() < 1e-8);
+    }
+
+    struct Spring<'a> {
+        leg: &'a Leg,
+        k: f64,
+        l0: f64,
+    }
+    impl Rhs<2> for Spring<'_> {
+        type Error = OutOfReach;
+        fn eval(&mut self, _t: f64, y: &[f64; 2]) -> Result<[f64; 2], OutOfReach> {
+            let kin = self.leg.kinematics(y[0])?;
+            let force = self.k * (self.leg.mt_length(&kin).0 - self.l0);
+            Ok([y[1], self.leg.acceleration(y[0], y[1], force)?])
+        }
+    }
+
+    #[test]
+    fn virtual_work_conserves_energy_with_a_spring_muscle() {
+        let leg = thesis_leg(TorqueModel::VirtualWork);
+        let theta = 54f64.to_radians();
+        let k0 = leg.kinematics(theta).unwrap();
+        let l0 = leg.mt_length(&k0).0 - 0.005;
+        let stiffness = 1.0e6;
+        let mut spring = Spring {
+            leg: &leg,
+            k: stiffness,
+            l0,
+        };
+        let omega = -0.27 * 9.81f64.sqrt() / leg.knee_rate(&k0);
+        let total = |y: [f64; 2]| {
+            let (kin, grav) = leg.energy(y[0], y[1]).unwrap();
+            let l = leg.mt_length(&leg.kinematics(y[0]).unwrap()).0;
+            kin + grav + leg.legs * 0.5 * stiffness * (l - l0).powi(2)
+        };
+        let mut y = [theta, omega];
+        let e0 = total(y);
+        let mut integ = Integrator::new(1e-12);
+        let mut dy = spring.eval(0.0, &y).unwrap();
+        let mut worst: f64 = 0.0;
+        for i in 0..2200 {
+            (y, dy) = integ
+                .advance(&mut spring, i as f64 * 1e-4, 1e-4, y, dy)
+                .unwrap();
+            worst = worst.max(((total(y) - e0) / e0).abs());
+        }
+        assert!(worst < 1e-6, "relative energy drift {worst}");
+        assert!((y[0] - theta).abs() > 1e-3, "the leg moved");
+    }
+
+    #[test]
+    fn thesis_torque_is_the_moment_arm_times_the_shank_rotation() {
+        let leg = thesis_leg(TorqueModel::Thesis);
+        let k = leg.kinematics(54f64.to_radians()).unwrap();
+        let q = leg.muscle_torque(&k, 1000.0);
+        assert!((q - 2.0 * 1000.0 * Leg::moment_arm(&k) * -k.g1).abs() < 1e-9);
+        assert!(q > 0.0, "the soleus lifts the heel");
+    }
+}
