@@ -350,8 +350,14 @@ impl Musculotendon {
     /// Puts λ_CE at the isometric equilibrium for the input length at `t`.
     pub fn equilibrate(&mut self, t: f64) -> Result<(), EquilibriumError> {
         self.lambda_ce = isometric_equilibrium(&self.params, self.lambda_mt(t), self.activation)?;
-        self.lambda_se = f64::NAN;
-        self.configuration(t);
+        self.lambda_se = configuration(
+            &self.params,
+            self.lambda_mt(t),
+            self.lambda_ce,
+            self.activation,
+            f64::NAN,
+        )
+        .lambda_se;
         Ok(())
     }
 

@@ -20,6 +20,8 @@ pub struct MusculotendonUnit {
     time: f64,
     initialized: bool,
     in_rupture: bool,
+    /// The configuration at `time`, solved once per change of state or input.
+    cache: Option<Configuration>,
 }
 
 fn positive(name: &str, unit: &str, x: f64) -> Result<f64, String> {
@@ -49,13 +51,18 @@ impl MusculotendonUnit {
     /// The configuration now. Before initialization ends, the CE is placed at its isometric
     /// equilibrium for the current inputs, so initial unknowns are the values the FMU starts with.
     fn configuration(&mut self) -> Configuration {
+        if let Some(c) = self.cache {
+            return c;
+        }
         if !self.initialized {
             let lambda_mt = self.unit.lambda_mt(self.time);
             if let Ok(lce) = isometric_equilibrium(self.params(), lambda_mt, self.unit.activation) {
                 self.unit.lambda_ce = lce;
             }
         }
-        self.unit.configuration(self.time)
+        let c = self.unit.configuration(self.time);
+        self.cache = Some(c);
+        c
     }
 }
 
@@ -77,6 +84,7 @@ impl Model for MusculotendonUnit {
             time: 0.0,
             initialized: false,
             in_rupture: false,
+            cache: None,
         }
     }
 
@@ -120,6 +128,7 @@ impl Model for MusculotendonUnit {
     }
 
     fn set_real(&mut self, r: u32, x: f64) -> Result<(), String> {
+        self.cache = None;
         match r {
             vr::L_MT => {
                 let l = self.check_length(x)?;
@@ -149,6 +158,7 @@ impl Model for MusculotendonUnit {
     }
 
     fn exit_initialization(&mut self, time: f64) -> Result<(), String> {
+        self.cache = None;
         self.time = time;
         self.unit.input.set_at = time;
         let l = self.unit.input.at(time);
@@ -169,6 +179,7 @@ impl Model for MusculotendonUnit {
                 "the derivative {x} of value reference {r} is not finite"
             ));
         }
+        self.cache = None;
         match r {
             vr::L_MT => {
                 self.unit.input.length = self.unit.input.at(self.time);
@@ -208,6 +219,7 @@ impl Model for MusculotendonUnit {
                 self.params().min_mt_length()
             ))
         })?;
+        self.cache = None;
         self.time = t + h;
         self.unit.input.length = self.unit.input.at(self.time);
         self.unit.input.set_at = self.time;
@@ -250,6 +262,7 @@ impl Model for MusculotendonUnit {
             *slot = r.get_f64()?;
         }
         let flags = r.get_u8()?;
+        self.cache = None;
         let u = &mut self.unit;
         u.params.max_isometric_force = x[0];
         u.params.optimal_fiber_length = x[1];

@@ -1,0 +1,95 @@
+//! The coupled drop jump through the packaged FMUs and the Rust master (the CLI binary),
+//! against the thesis' Figure 18.
+
+use std::path::PathBuf;
+use std::process::Command;
+
+fn exe() -> &'static str {
+    env!("CARGO_BIN_EXE_dropjump-fmu")
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("dropjump-test-{}-{name}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// Packages fresh FMUs once per test into its own folder and runs the drop jump.
+fn run(name: &str, args: &[&str]) -> Vec<(f64, f64, f64)> {
+    let dir = scratch(name);
+    let fmus = dir.join("fmus");
+    let ok = Command::new(exe())
+        .args(["package", "--out"])
+        .arg(&fmus)
+        .status()
+        .unwrap();
+    assert!(
+        ok.success(),
+        "packaging failed (is target/release/libdropjump_fmu.so built?)"
+    );
+    let out = Command::new(exe())
+        .args(["dropjump", "--fmus"])
+        .arg(&fmus)
+        .arg("--out")
+        .arg(&dir)
+        .args(args)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let csv = std::fs::read_to_string(dir.join("dropjump.csv")).unwrap();
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |n: &str| header.iter().position(|h| *h == n).unwrap();
+    let (t, f, a) = (col("time"), col("footAngle"), col("ankleAngle"));
+    lines
+        .map(|l| {
+            let v: Vec<f64> = l.split(',').map(|x| x.parse().unwrap()).collect();
+            (v[t], v[f].to_degrees(), v[a].to_degrees())
+        })
+        .collect()
+}
+
+/// (start, lowest, final) as (foot°, ankle°).
+fn key_positions(rows: &[(f64, f64, f64)]) -> [(f64, f64); 3] {
+    let low = rows.iter().min_by(|a, b| a.1.total_cmp(&b.1)).unwrap();
+    let (first, last) = (rows[0], rows[rows.len() - 1]);
+    [(first.1, first.2), (low.1, low.2), (last.1, last.2)]
+}
+
+#[test]
+fn coupled_fmus_reproduce_figure_18_within_a_tenth_of_a_degree() {
+    let rows = run("thesis", &[]);
+    assert!(
+        (rows.last().unwrap().0 - 0.22).abs() < 1e-9,
+        "runs the 0.22 s contact"
+    );
+    let thesis = [(20.0, 6.3), (7.8, -9.7), (19.7, 6.0)];
+    for ((foot, ankle), (tf, ta)) in key_positions(&rows).into_iter().zip(thesis) {
+        assert!((foot - tf).abs() <= 0.1, "foot {foot:.3}° vs thesis {tf}°");
+        assert!(
+            (ankle - ta).abs() <= 0.1,
+            "ankle {ankle:.3}° vs thesis {ta}°"
+        );
+    }
+}
+
+#[test]
+fn ten_times_coarser_communication_step_stays_within_a_tenth_of_a_degree() {
+    let fine = key_positions(&run("fine", &["--step", "1e-5"]));
+    let coarse = key_positions(&run("coarse", &["--step", "1e-3"]));
+    for (i, (a, b)) in fine.iter().zip(coarse.iter()).enumerate().skip(1) {
+        assert!(
+            (a.0 - b.0).abs() <= 0.1 && (a.1 - b.1).abs() <= 0.1,
+            "position {i}: h=1e-5 {a:?} vs h=1e-3 {b:?}"
+        );
+        println!(
+            "position {i}: |Δfoot| = {:.2e}°, |Δankle| = {:.2e}°",
+            (a.0 - b.0).abs(),
+            (a.1 - b.1).abs()
+        );
+    }
+}
