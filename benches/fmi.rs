@@ -17,7 +17,17 @@ fn instantiate(guid: &str) -> Fmi2Component {
     };
     let name = CString::new("bench").unwrap();
     let guid = CString::new(guid).unwrap();
-    let c = unsafe { fmi2Instantiate(name.as_ptr(), 1, guid.as_ptr(), std::ptr::null(), &callbacks, 0, 0) };
+    let c = unsafe {
+        fmi2Instantiate(
+            name.as_ptr(),
+            1,
+            guid.as_ptr(),
+            std::ptr::null(),
+            &callbacks,
+            0,
+            0,
+        )
+    };
     assert!(!c.is_null());
     unsafe {
         fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0);
@@ -87,8 +97,12 @@ fn drop_jump(steps: usize, h: f64) {
 }
 
 fn coupled(c: &mut Criterion) {
-    c.bench_function("drop jump 2200 steps h=1e-4", |b| b.iter(|| drop_jump(2200, 1e-4)));
-    c.bench_function("drop jump 220 steps h=1e-3", |b| b.iter(|| drop_jump(220, 1e-3)));
+    c.bench_function("drop jump 2200 steps h=1e-4", |b| {
+        b.iter(|| drop_jump(2200, 1e-4))
+    });
+    c.bench_function("drop jump 220 steps h=1e-3", |b| {
+        b.iter(|| drop_jump(220, 1e-3))
+    });
 }
 
 criterion_group!(benches, muscle_step, coupled);
