@@ -156,18 +156,25 @@ impl Leg {
         ]
     }
 
-    /// θ̈1 for θ1, θ̇1 and a muscle force F [N] per leg.
-    pub fn acceleration(&self, theta1: f64, omega: f64, force: f64) -> Result<f64, OutOfReach> {
-        let k = self.kinematics(theta1)?;
+    /// The generalized inertia M(θ1) and the velocity coefficient C(θ1) of Eq. 22.
+    fn inertia(&self, k: &Kinematics) -> (f64, f64) {
         let s = &self.segments;
         let foot = s.foot_inertia + s.foot_mass * s.foot_com * s.foot_com;
         let mut inertia = foot + s.shank_inertia * k.g1 * k.g1;
         let mut coriolis = s.shank_inertia * k.g1 * k.g2;
-        let c = self.coordinates(&k);
-        for (m, p, pp) in c {
+        for (m, p, pp) in self.coordinates(k) {
             inertia += m * p * p;
             coriolis += m * p * pp;
         }
+        (inertia, coriolis)
+    }
+
+    /// θ̈1 for θ1, θ̇1 and a muscle force F [N] per leg.
+    pub fn acceleration(&self, theta1: f64, omega: f64, force: f64) -> Result<f64, OutOfReach> {
+        let k = self.kinematics(theta1)?;
+        let s = &self.segments;
+        let (inertia, coriolis) = self.inertia(&k);
+        let c = self.coordinates(&k);
         let gravity = s.gravity
             * (s.foot_mass * s.foot_com * theta1.cos()
                 + s.shank_mass * c[1].1
@@ -179,11 +186,7 @@ impl Leg {
     pub fn energy(&self, theta1: f64, omega: f64) -> Result<(f64, f64), OutOfReach> {
         let k = self.kinematics(theta1)?;
         let s = &self.segments;
-        let foot = s.foot_inertia + s.foot_mass * s.foot_com * s.foot_com;
-        let mut inertia = foot + s.shank_inertia * k.g1 * k.g1;
-        for (m, p, _) in self.coordinates(&k) {
-            inertia += m * p * p;
-        }
+        let (inertia, _) = self.inertia(&k);
         let (s1, s2) = (theta1.sin(), k.theta2.sin());
         let height = s.foot_mass * s.foot_com * s1
             + s.shank_mass * (s.foot_length * s1 + s.shank_com * s2)

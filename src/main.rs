@@ -62,19 +62,12 @@ fn run(args: &[String]) -> Result<(), String> {
                 .map(PathBuf::from)
                 .unwrap_or_else(|| PathBuf::from("out"));
             std::fs::create_dir_all(&out).map_err(|e| format!("{}: {e}", out.display()))?;
-            let table = app::dropjump::run(&fmus, &opts)?;
+            let app::dropjump::Run { table, leg } = app::dropjump::run(&fmus, &opts)?;
             let csv = out.join("dropjump.csv");
             table
                 .write_csv(&csv)
                 .map_err(|e| format!("{}: {e}", csv.display()))?;
             println!("wrote {}", csv.display());
-            let leg = app::plot::LegGeometry {
-                foot_length: 0.175,
-                shank_length: 0.435,
-                path_shank_fraction: 0.65,
-                path_foot_factor: 1.07,
-                path_angle: std::f64::consts::PI / 18.0,
-            };
             match app::plot::write_figures(&out, &table, &leg) {
                 Ok(files) => println!("wrote {} figures in {}", files.len(), out.display()),
                 Err(e) => eprintln!("figures not written: {e}"),

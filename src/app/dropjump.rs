@@ -2,6 +2,7 @@
 //! Gauss–Seidel, leg first, passing first derivatives of l_MT and F_MT the FMI 2.0 way.
 
 use super::master::Slave;
+use super::plot::LegGeometry;
 use super::table::Table;
 use std::path::Path;
 
@@ -79,8 +80,14 @@ fn apply(leg: &mut Slave, muscle: &mut Slave, name: &str, value: &str) -> Result
     }
 }
 
+/// A recorded drop jump and the leg geometry it ran with (for the stick figures).
+pub struct Run {
+    pub table: Table,
+    pub leg: LegGeometry,
+}
+
 /// Runs the coupled drop jump and records every coupling signal and internal state.
-pub fn run(fmu_dir: &Path, opts: &Options) -> Result<Table, String> {
+pub fn run(fmu_dir: &Path, opts: &Options) -> Result<Run, String> {
     if !(opts.step > 0.0 && opts.duration > 0.0) {
         return Err(format!(
             "step {} and duration {} must be positive",
@@ -158,7 +165,18 @@ pub fn run(fmu_dir: &Path, opts: &Options) -> Result<Table, String> {
         l_prev = l1;
     }
     record(n as f64 * opts.step, &mut leg, &mut muscle)?;
-    Ok(table)
+    let mut parameter = |name: &str| leg.var(name).and_then(|v| leg.get_real(v.vr));
+    let geometry = LegGeometry {
+        foot_length: parameter("l_foot")?,
+        shank_length: parameter("l_shank")?,
+        path_shank_fraction: parameter("path_shank_fraction")?,
+        path_foot_factor: parameter("path_foot_factor")?,
+        path_angle: parameter("path_angle")?,
+    };
+    Ok(Run {
+        table,
+        leg: geometry,
+    })
 }
 
 /// The Figure 18 positions: start, lowest foot angle and final, as (time, foot°, ankle°).

@@ -346,7 +346,6 @@ impl Model for FootShank {
         let (y, dy) = integrator
             .advance(&mut motion, t, h, y0, dy0)
             .map_err(reach)?;
-        self.leg.kinematics(y[0]).map_err(reach)?;
         self.theta1 = y[0];
         self.omega1 = y[1];
         self.alpha1 = dy[1];

@@ -102,7 +102,7 @@ impl Model for MusculotendonUnit {
             vr::TOLERANCE => self.tolerance,
             _ => {
                 let c = self.configuration();
-                let (e_t, e_se, e_pe) = c.stored_energy(p.tendon_slack());
+                let stored = || c.stored_energy(p.tendon_slack());
                 match r {
                     vr::F_MT => c.phi_t * p.max_isometric_force,
                     vr::LAMBDA_MT => c.lambda_mt,
@@ -118,9 +118,9 @@ impl Model for MusculotendonUnit {
                     vr::V_CE => c.v_ce,
                     vr::EPSILON_T => c.tendon_strain,
                     vr::L_CE => c.lambda_ce * p.optimal_fiber_length,
-                    vr::E_T => e_t * energy,
-                    vr::E_SE => e_se * energy,
-                    vr::E_PE => e_pe * energy,
+                    vr::E_T => stored().0 * energy,
+                    vr::E_SE => stored().1 * energy,
+                    vr::E_PE => stored().2 * energy,
                     _ => unreachable!("value reference {r} is checked by the FMI layer"),
                 }
             }
