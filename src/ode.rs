@@ -60,14 +60,16 @@ impl Integrator {
             let last = proposed >= remaining * (1.0 - 1e-12);
             let step = if last { remaining } else { proposed };
             let k1 = dy;
-            let k2 = f.eval(t + 0.5 * step, &axpy(&y, 0.5 * step, &k1))?;
-            let k3 = f.eval(t + 0.75 * step, &axpy(&y, 0.75 * step, &k2))?;
-            let mut y_new = [0.0; N];
-            for i in 0..N {
-                y_new[i] =
-                    y[i] + step * (2.0 / 9.0 * k1[i] + 1.0 / 3.0 * k2[i] + 4.0 / 9.0 * k3[i]);
-            }
-            let k4 = f.eval(t + step, &y_new)?;
+            // A trial point outside the model's domain rejects this internal step, not the
+            // interval: only at the smallest step is the failure the model's answer.
+            let (k2, k3, y_new, k4) = match Self::stages(f, t, step, &y, &k1) {
+                Ok(stages) => stages,
+                Err(e) if step <= min_step => return Err(e),
+                Err(_) => {
+                    proposed = (step * 0.25).max(min_step);
+                    continue;
+                }
+            };
             let mut err: f64 = 0.0;
             for i in 0..N {
                 let e = step
@@ -101,6 +103,27 @@ impl Integrator {
         }
         self.step_hint = proposed;
         Ok((y, dy))
+    }
+}
+
+impl Integrator {
+    /// The three new stages of one Bogacki–Shampine step and the 3rd-order solution.
+    #[allow(clippy::type_complexity)]
+    fn stages<const N: usize, F: Rhs<N>>(
+        f: &mut F,
+        t: f64,
+        step: f64,
+        y: &[f64; N],
+        k1: &[f64; N],
+    ) -> Result<([f64; N], [f64; N], [f64; N], [f64; N]), F::Error> {
+        let k2 = f.eval(t + 0.5 * step, &axpy(y, 0.5 * step, k1))?;
+        let k3 = f.eval(t + 0.75 * step, &axpy(y, 0.75 * step, &k2))?;
+        let mut y_new = [0.0; N];
+        for i in 0..N {
+            y_new[i] = y[i] + step * (2.0 / 9.0 * k1[i] + 1.0 / 3.0 * k2[i] + 4.0 / 9.0 * k3[i]);
+        }
+        let k4 = f.eval(t + step, &y_new)?;
+        Ok((k2, k3, y_new, k4))
     }
 }
 
@@ -152,6 +175,33 @@ mod tests {
                 Ok([1.0])
             }
         }
+    }
+
+    /// dy/dt = 1 − y approaches 1 but never reaches it; the domain is y < 1.05. A first
+    /// trial step over the whole interval overshoots past 1.05 (explicit stages do).
+    struct Approach;
+    impl Rhs<1> for Approach {
+        type Error = &'static str;
+        fn eval(&mut self, _t: f64, y: &[f64; 1]) -> Result<[f64; 1], &'static str> {
+            if y[0] >= 1.05 {
+                Err("out of domain")
+            } else {
+                Ok([10.0 * (1.0 - y[0])])
+            }
+        }
+    }
+
+    #[test]
+    fn a_trial_step_outside_the_domain_is_shortened_not_fatal() {
+        let mut integ = Integrator::new(1e-8);
+        let (y, _) = integ
+            .advance(&mut Approach, 0.0, 1.0, [0.0], [10.0])
+            .unwrap();
+        assert!(
+            (y[0] - (1.0 - (-10.0f64).exp())).abs() < 1e-6,
+            "y(1) = {}",
+            y[0]
+        );
     }
 
     #[test]
