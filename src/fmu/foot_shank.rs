@@ -73,10 +73,17 @@ impl FootShank {
                 self.theta1_start.to_degrees()
             )
         })?;
-        Ok((
-            self.theta1_start,
-            -self.v_knee_start / self.leg.knee_rate(&k),
-        ))
+        // At the knee's highest point dy_knee/dθ1 = 0: no finite θ̇1 moves it down.
+        let rate = self.leg.knee_rate(&k);
+        if !(rate.abs() > 1e-3 * self.leg.segments.foot_length) {
+            return Err(format!(
+                "theta1_start = {} rad ({:.3}°) puts the knee at its highest point (dy_knee/dθ1 = {rate:.3e} m): it cannot move down at v_knee_start = {} m/s",
+                self.theta1_start,
+                self.theta1_start.to_degrees(),
+                self.v_knee_start
+            ));
+        }
+        Ok((self.theta1_start, -self.v_knee_start / rate))
     }
 
     /// After initialization θ1 only holds values the geometry accepted (steps that leave it

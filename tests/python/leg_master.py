@@ -144,10 +144,9 @@ class _Calls:
 def drop_jump(leg, muscle, step, duration, record=("footAngle", "ankleAngle")):
     """The thesis' drop jump, leg first, Gauss–Seidel, both inputs with first derivatives.
 
-    leg is a fresh Leg, muscle a fresh master.MTU, both with any parameters still to be set in
-    initialization mode already set through their slaves' setters before this is called. The
-    recipe is the Rust master's (src/app/dropjump.rs). Returns the communication times and
-    {name: samples} of the leg outputs in record (plus "F_MT" of the muscle).
+    leg is a fresh Leg, muscle a fresh master.MTU (set any fixed parameters on them before the
+    call). The recipe is the Rust master's (src/app/dropjump.rs). Returns the communication
+    times and {name: samples} of the leg outputs in record, plus the muscle's "F_MT".
     """
     for s in (leg.slave, muscle.slave):
         s.setupExperiment(startTime=0.0)
