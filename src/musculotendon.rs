@@ -334,17 +334,16 @@ impl Musculotendon {
         self.input.at(t) / self.params.optimal_fiber_length
     }
 
-    /// The configuration at time `t` (which fixes λ_MT through the input).
-    pub fn configuration(&mut self, t: f64) -> Configuration {
-        let c = configuration(
+    /// The configuration at time `t` (which fixes λ_MT through the input). Reading it
+    /// changes nothing, so results never depend on how often a master reads outputs.
+    pub fn configuration(&self, t: f64) -> Configuration {
+        configuration(
             &self.params,
             self.lambda_mt(t),
             self.lambda_ce,
             self.activation,
             self.lambda_se,
-        );
-        self.lambda_se = c.lambda_se;
-        c
+        )
     }
 
     /// Puts λ_CE at the isometric equilibrium for the input length at `t`.

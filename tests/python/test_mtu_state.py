@@ -1,4 +1,3 @@
-import pytest
 """A saved FMU state replays the simulation bit for bit; reading outputs changes nothing."""
 
 import numpy as np
@@ -80,8 +79,6 @@ def test_reading_the_outputs_again_returns_the_same_values(new_mtu):
     assert not changed, f"fmi2GetReal four times at t = {mtu.time} s: {changed}"
 
 
-@pytest.mark.xfail(strict=True, reason="known bug: a read between fmi2SetReal and fmi2DoStep changes lambda_CE by ~1e-15 "
-                   "after the first step (cause not found yet; reads themselves are side-effect free)")
 def test_the_trajectory_does_not_depend_on_how_often_outputs_are_read(new_mtu):
     def final_state(reads_per_step):
         mtu = new_mtu()
