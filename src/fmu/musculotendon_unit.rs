@@ -20,6 +20,11 @@ pub struct MusculotendonUnit {
     time: f64,
     initialized: bool,
     in_rupture: bool,
+    /// Whether the master has set `l_MT` since instantiation.
+    length_given: bool,
+    /// Initialization ended without a length from the master: the first `l_MT` set before
+    /// the first step re-solves the start equilibrium (masters that set inputs only in step mode).
+    start_pending: bool,
     /// The configuration at `time`, solved once per change of state or input.
     cache: Option<Configuration>,
 }
@@ -64,6 +69,18 @@ impl MusculotendonUnit {
         self.cache = Some(c);
         c
     }
+
+    /// Places `unit`'s CE at its isometric equilibrium for its length at the current time.
+    fn equilibrate(&self, unit: &mut Musculotendon) -> Result<(), String> {
+        let l = unit.input.at(self.time);
+        unit.equilibrate(self.time)
+            .map_err(|EquilibriumError::TooLong { force }| {
+                format!(
+                    "l_MT = {l} m is too long: the series elastic element would carry {force:.4} F_iso, more than the contractile element holds at activation {}; no isometric start exists",
+                    unit.activation
+                )
+            })
+    }
 }
 
 impl Model for MusculotendonUnit {
@@ -84,6 +101,8 @@ impl Model for MusculotendonUnit {
             time: 0.0,
             initialized: false,
             in_rupture: false,
+            length_given: false,
+            start_pending: false,
             cache: None,
         }
     }
@@ -132,8 +151,17 @@ impl Model for MusculotendonUnit {
         match r {
             vr::L_MT => {
                 let l = self.check_length(x)?;
+                if self.start_pending {
+                    let mut started = self.unit.clone();
+                    started.input.length = l;
+                    started.input.rate = 0.0;
+                    self.equilibrate(&mut started)?;
+                    self.unit = started;
+                    self.start_pending = false;
+                }
                 self.unit.input.length = l;
                 self.unit.input.set_at = self.time;
+                self.length_given = true;
             }
             vr::ACTIVATION => {
                 if !(x > 0.0 && x <= 1.0) {
@@ -161,15 +189,12 @@ impl Model for MusculotendonUnit {
         self.cache = None;
         self.time = time;
         self.unit.input.set_at = time;
-        let l = self.unit.input.at(time);
-        self.check_length(l)?;
-        self.unit.equilibrate(time).map_err(|EquilibriumError::TooLong { force }| {
-            format!(
-                "l_MT = {l} m is too long: the series elastic element would carry {force:.4} F_iso, more than the contractile element holds at activation {}; no isometric start exists",
-                self.unit.activation
-            )
-        })?;
+        self.check_length(self.unit.input.at(time))?;
+        let mut unit = self.unit.clone();
+        self.equilibrate(&mut unit)?;
+        self.unit = unit;
         self.initialized = true;
+        self.start_pending = !self.length_given;
         Ok(())
     }
 
@@ -220,6 +245,7 @@ impl Model for MusculotendonUnit {
             ))
         })?;
         self.cache = None;
+        self.start_pending = false;
         self.time = t + h;
         self.unit.input.length = self.unit.input.at(self.time);
         self.unit.input.set_at = self.time;
@@ -253,7 +279,12 @@ impl Model for MusculotendonUnit {
         ] {
             w.put_f64(x);
         }
-        w.put_u8(self.initialized as u8 | (self.in_rupture as u8) << 1);
+        w.put_u8(
+            self.initialized as u8
+                | (self.in_rupture as u8) << 1
+                | (self.length_given as u8) << 2
+                | (self.start_pending as u8) << 3,
+        );
     }
 
     fn read_state(&mut self, r: &mut state::Reader) -> Result<(), String> {
@@ -280,6 +311,8 @@ impl Model for MusculotendonUnit {
         self.time = x[13];
         self.initialized = flags & 1 != 0;
         self.in_rupture = flags & 2 != 0;
+        self.length_given = flags & 4 != 0;
+        self.start_pending = flags & 8 != 0;
         let finite = x
             .iter()
             .enumerate()
@@ -290,5 +323,56 @@ impl Model for MusculotendonUnit {
             );
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn started(set_before_exit: Option<f64>, set_after_exit: Option<f64>) -> MusculotendonUnit {
+        let mut m = MusculotendonUnit::new();
+        if let Some(l) = set_before_exit {
+            m.set_real(vr::L_MT, l).unwrap();
+        }
+        m.exit_initialization(0.0).unwrap();
+        if let Some(l) = set_after_exit {
+            m.set_real(vr::L_MT, l).unwrap();
+        }
+        m
+    }
+
+    #[test]
+    fn the_first_length_a_master_gives_sets_the_start_equilibrium() {
+        let l = 0.295;
+        assert_ne!(l, start::L_MT);
+        let expected = isometric_equilibrium(
+            &MusculotendonUnit::new().unit.params,
+            l / start::L_MOPT,
+            start::ACTIVATION,
+        )
+        .unwrap();
+        for mut m in [started(Some(l), None), started(None, Some(l))] {
+            assert_eq!(m.get_real(vr::LAMBDA_CE), expected);
+            assert!(m.get_real(vr::V_CE).abs() < 1e-12);
+        }
+        // Given in initialization, a later length is an input change, not a new start.
+        let mut m = started(Some(l), Some(0.300));
+        assert_eq!(m.get_real(vr::LAMBDA_CE), expected);
+        // After the first step, neither is.
+        let mut m = started(None, None);
+        let before = m.get_real(vr::LAMBDA_CE);
+        m.do_step(0.0, 1e-4).unwrap();
+        m.set_real(vr::L_MT, l).unwrap();
+        assert!((m.get_real(vr::LAMBDA_CE) - before).abs() < 1e-9);
+    }
+
+    #[test]
+    fn a_late_start_length_with_no_equilibrium_is_refused_and_changes_nothing() {
+        let mut m = started(None, None);
+        let before = m.clone();
+        let err = m.set_real(vr::L_MT, 0.40).unwrap_err();
+        assert!(err.contains("0.4 m is too long"), "{err}");
+        assert_eq!(m, before);
     }
 }
