@@ -108,32 +108,32 @@
       <Real unit="m"/>
     </ScalarVariable>
     <!-- 14 -->
-    <ScalarVariable name="m_foot" valueReference="13" causality="parameter" variability="fixed" initial="exact" description="Mass of both feet (Table 3)">
-      <Real unit="kg" start="2.2" min="0"/>
+    <ScalarVariable name="m_foot" valueReference="13" causality="parameter" variability="fixed" initial="exact" description="Mass of both feet (Table 3); must be positive">
+      <Real unit="kg" start="2.2"/>
     </ScalarVariable>
     <!-- 15 -->
     <ScalarVariable name="lc_foot" valueReference="14" causality="parameter" variability="fixed" initial="exact" description="Toe to foot centre of mass (Table 3)">
       <Real unit="m" start="0.095" min="0"/>
     </ScalarVariable>
     <!-- 16 -->
-    <ScalarVariable name="l_foot" valueReference="15" causality="parameter" variability="fixed" initial="exact" description="Toe to ankle, l1 (Table 3)">
-      <Real unit="m" start="0.175" min="0"/>
+    <ScalarVariable name="l_foot" valueReference="15" causality="parameter" variability="fixed" initial="exact" description="Toe to ankle, l1 (Table 3); must be positive">
+      <Real unit="m" start="0.175"/>
     </ScalarVariable>
     <!-- 17 -->
     <ScalarVariable name="J_foot" valueReference="16" causality="parameter" variability="fixed" initial="exact" description="Moment of inertia of both feet about their centre of mass (Table 3)">
       <Real unit="kg.m2" start="0.008" min="0"/>
     </ScalarVariable>
     <!-- 18 -->
-    <ScalarVariable name="m_shank" valueReference="17" causality="parameter" variability="fixed" initial="exact" description="Mass of both shanks (Table 3)">
-      <Real unit="kg" start="7.5" min="0"/>
+    <ScalarVariable name="m_shank" valueReference="17" causality="parameter" variability="fixed" initial="exact" description="Mass of both shanks (Table 3); must be positive">
+      <Real unit="kg" start="7.5"/>
     </ScalarVariable>
     <!-- 19 -->
     <ScalarVariable name="lc_shank" valueReference="18" causality="parameter" variability="fixed" initial="exact" description="Ankle to shank centre of mass (Table 3)">
       <Real unit="m" start="0.274" min="0"/>
     </ScalarVariable>
     <!-- 20 -->
-    <ScalarVariable name="l_shank" valueReference="19" causality="parameter" variability="fixed" initial="exact" description="Ankle to knee, l2 (Table 3)">
-      <Real unit="m" start="0.435" min="0"/>
+    <ScalarVariable name="l_shank" valueReference="19" causality="parameter" variability="fixed" initial="exact" description="Ankle to knee, l2 (Table 3); must be positive">
+      <Real unit="m" start="0.435"/>
     </ScalarVariable>
     <!-- 21 -->
     <ScalarVariable name="J_shank" valueReference="20" causality="parameter" variability="fixed" initial="exact" description="Moment of inertia of both shanks about their centre of mass (Table 3)">
@@ -152,16 +152,16 @@
       <Real unit="m/s2" start="9.81" min="0"/>
     </ScalarVariable>
     <!-- 25 -->
-    <ScalarVariable name="path_shank_fraction" valueReference="24" causality="parameter" variability="fixed" initial="exact" description="Soleus origin on the shank, as a fraction of l2 above the ankle (Appendix LMTL)">
-      <Real unit="1" start="0.65" min="0"/>
+    <ScalarVariable name="path_shank_fraction" valueReference="24" causality="parameter" variability="fixed" initial="exact" description="Soleus origin on the shank, as a fraction of l2 above the ankle (Appendix LMTL); must be positive">
+      <Real unit="1" start="0.65"/>
     </ScalarVariable>
     <!-- 26 -->
     <ScalarVariable name="path_angle" valueReference="25" causality="parameter" variability="fixed" initial="exact" description="Heel insertion angle below the toe-ankle line (Appendix CMTA = pi/18)">
       <Real unit="rad" displayUnit="deg" start="0.17453292519943295"/>
     </ScalarVariable>
     <!-- 27 -->
-    <ScalarVariable name="path_foot_factor" valueReference="26" causality="parameter" variability="fixed" initial="exact" description="Heel insertion distance from the toe, as a multiple of l1 (Appendix FMTF)">
-      <Real unit="1" start="1.07" min="0"/>
+    <ScalarVariable name="path_foot_factor" valueReference="26" causality="parameter" variability="fixed" initial="exact" description="Heel insertion distance from the toe, as a multiple of l1 (Appendix FMTF); must be positive">
+      <Real unit="1" start="1.07"/>
     </ScalarVariable>
     <!-- 28 -->
     <ScalarVariable name="theta1_start" valueReference="27" causality="parameter" variability="fixed" initial="exact" description="theta1 at ground contact (Appendix: 54 deg)">
@@ -180,8 +180,8 @@
       <Integer start="2" min="1"/>
     </ScalarVariable>
     <!-- 32 -->
-    <ScalarVariable name="tolerance" valueReference="31" causality="parameter" variability="fixed" initial="exact" description="Relative and absolute error tolerance of the integration inside each step">
-      <Real unit="1" start="1e-8" min="0"/>
+    <ScalarVariable name="tolerance" valueReference="31" causality="parameter" variability="fixed" initial="exact" description="Relative and absolute error tolerance of the integration inside each step, in (0, 1)">
+      <Real unit="1" start="1e-8"/>
     </ScalarVariable>
   </ModelVariables>
 

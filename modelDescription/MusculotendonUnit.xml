@@ -46,12 +46,12 @@
       <Real unit="s"/>
     </ScalarVariable>
     <!-- 2 -->
-    <ScalarVariable name="l_MT" valueReference="1" causality="input" variability="continuous" description="Musculotendon length l_MT (input; its first derivative is used inside a step)">
-      <Real unit="m" displayUnit="mm" start="0.3028" min="0"/>
+    <ScalarVariable name="l_MT" valueReference="1" causality="input" variability="continuous" description="Musculotendon length l_MT (input; its first derivative is used inside a step); must be positive">
+      <Real unit="m" displayUnit="mm" start="0.3028"/>
     </ScalarVariable>
     <!-- 3 -->
     <ScalarVariable name="activation" valueReference="2" causality="input" variability="continuous" description="Normalised muscle activation alpha, in (0, 1] (Eq. 11; the thesis holds it at 1)">
-      <Real unit="1" start="1" min="0" max="1"/>
+      <Real unit="1" start="1" max="1"/>
     </ScalarVariable>
     <!-- 4 -->
     <ScalarVariable name="F_MT" valueReference="3" causality="output" variability="continuous" initial="calculated" description="Musculotendon force phi_T * F_iso">
@@ -122,24 +122,24 @@
       <Real unit="J"/>
     </ScalarVariable>
     <!-- 21 -->
-    <ScalarVariable name="F_iso" valueReference="20" causality="parameter" variability="fixed" initial="exact" description="Maximum isometric force F_ISO,Max (drop jump: 7000 N)">
-      <Real unit="N" start="7000" min="0"/>
+    <ScalarVariable name="F_iso" valueReference="20" causality="parameter" variability="fixed" initial="exact" description="Maximum isometric force F_ISO,Max (drop jump: 7000 N); must be positive">
+      <Real unit="N" start="7000"/>
     </ScalarVariable>
     <!-- 22 -->
-    <ScalarVariable name="l_Mopt" valueReference="21" causality="parameter" variability="fixed" initial="exact" description="Optimal fibre length l_M,opt">
-      <Real unit="m" displayUnit="mm" start="0.08" min="0"/>
+    <ScalarVariable name="l_Mopt" valueReference="21" causality="parameter" variability="fixed" initial="exact" description="Optimal fibre length l_M,opt; must be positive">
+      <Real unit="m" displayUnit="mm" start="0.08"/>
     </ScalarVariable>
     <!-- 23 -->
-    <ScalarVariable name="l_T0" valueReference="22" causality="parameter" variability="fixed" initial="exact" description="Tendon slack length l_T0">
-      <Real unit="m" displayUnit="mm" start="0.22" min="0"/>
+    <ScalarVariable name="l_T0" valueReference="22" causality="parameter" variability="fixed" initial="exact" description="Tendon slack length l_T0; must be positive">
+      <Real unit="m" displayUnit="mm" start="0.22"/>
     </ScalarVariable>
     <!-- 24 -->
-    <ScalarVariable name="v_max" valueReference="23" causality="parameter" variability="fixed" initial="exact" description="Velocity scale in optimal fibre lengths per second: d lambda_CE/dt = v_max * v_CE. 1 reproduces the thesis (Eq. 17)">
-      <Real unit="1/s" start="1" min="0"/>
+    <ScalarVariable name="v_max" valueReference="23" causality="parameter" variability="fixed" initial="exact" description="Velocity scale in optimal fibre lengths per second: d lambda_CE/dt = v_max * v_CE. 1 reproduces the thesis (Eq. 17); must be positive">
+      <Real unit="1/s" start="1"/>
     </ScalarVariable>
     <!-- 25 -->
-    <ScalarVariable name="tolerance" valueReference="24" causality="parameter" variability="fixed" initial="exact" description="Relative and absolute error tolerance of the integration inside each step">
-      <Real unit="1" start="1e-8" min="0"/>
+    <ScalarVariable name="tolerance" valueReference="24" causality="parameter" variability="fixed" initial="exact" description="Relative and absolute error tolerance of the integration inside each step, in (0, 1)">
+      <Real unit="1" start="1e-8"/>
     </ScalarVariable>
   </ModelVariables>
 
