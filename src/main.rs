@@ -62,7 +62,11 @@ fn run(args: &[String]) -> Result<(), String> {
                 .map(PathBuf::from)
                 .unwrap_or_else(|| PathBuf::from("out"));
             std::fs::create_dir_all(&out).map_err(|e| format!("{}: {e}", out.display()))?;
-            let app::dropjump::Run { table, leg } = app::dropjump::run(&fmus, &opts)?;
+            let app::dropjump::Run {
+                table,
+                leg,
+                stopped,
+            } = app::dropjump::run(&fmus, &opts)?;
             let csv = out.join("dropjump.csv");
             table
                 .write_csv(&csv)
@@ -73,7 +77,7 @@ fn run(args: &[String]) -> Result<(), String> {
                 Err(e) => eprintln!("figures not written: {e}"),
             }
             print!("{}", app::dropjump::comparison(&table));
-            Ok(())
+            stopped.map_or(Ok(()), Err)
         }
         _ => Err(USAGE.to_string()),
     }
@@ -81,6 +85,7 @@ fn run(args: &[String]) -> Result<(), String> {
 
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
+    app::master::print_fmu_messages();
     match run(&args) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {

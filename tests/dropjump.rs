@@ -14,8 +14,9 @@ fn scratch(name: &str) -> PathBuf {
     d
 }
 
-/// Packages fresh FMUs once per test into its own folder and runs the drop jump.
-fn run(name: &str, args: &[&str]) -> Vec<(f64, f64, f64)> {
+/// Packages fresh FMUs once per test into its own folder and runs the drop jump: the
+/// command's output and the recorded (time, foot°, ankle°) rows.
+fn run_raw(name: &str, args: &[&str]) -> (std::process::Output, Vec<(f64, f64, f64)>) {
     let dir = scratch(name);
     let fmus = dir.join("fmus");
     let ok = Command::new(exe())
@@ -35,22 +36,31 @@ fn run(name: &str, args: &[&str]) -> Vec<(f64, f64, f64)> {
         .args(args)
         .output()
         .unwrap();
+    let csv = std::fs::read_to_string(dir.join("dropjump.csv")).unwrap_or_default();
+    let mut lines = csv.lines();
+    let Some(header) = lines.next() else {
+        return (out, Vec::new());
+    };
+    let header: Vec<&str> = header.split(',').collect();
+    let col = |n: &str| header.iter().position(|h| *h == n).unwrap();
+    let (t, f, a) = (col("time"), col("footAngle"), col("ankleAngle"));
+    let rows = lines
+        .map(|l| {
+            let v: Vec<f64> = l.split(',').map(|x| x.parse().unwrap()).collect();
+            (v[t], v[f].to_degrees(), v[a].to_degrees())
+        })
+        .collect();
+    (out, rows)
+}
+
+fn run(name: &str, args: &[&str]) -> Vec<(f64, f64, f64)> {
+    let (out, rows) = run_raw(name, args);
     assert!(
         out.status.success(),
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let csv = std::fs::read_to_string(dir.join("dropjump.csv")).unwrap();
-    let mut lines = csv.lines();
-    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
-    let col = |n: &str| header.iter().position(|h| *h == n).unwrap();
-    let (t, f, a) = (col("time"), col("footAngle"), col("ankleAngle"));
-    lines
-        .map(|l| {
-            let v: Vec<f64> = l.split(',').map(|x| x.parse().unwrap()).collect();
-            (v[t], v[f].to_degrees(), v[a].to_degrees())
-        })
-        .collect()
+    rows
 }
 
 /// (start, lowest, final) as (foot°, ankle°).
@@ -92,4 +102,23 @@ fn ten_times_coarser_communication_step_stays_within_a_tenth_of_a_degree() {
             (a.1 - b.1).abs()
         );
     }
+}
+
+#[test]
+fn a_step_an_fmu_refuses_ends_the_run_with_its_reason_and_keeps_the_record() {
+    // virtualWork pushes about 2.5 times harder than the thesis' torque (docs/thesis-notes.md):
+    // it throws the foot up until the muscle is shorter than its slack lengths allow.
+    let (out, rows) = run_raw("virtual-work", &["--set", "torqueModel=virtualWork"]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "the run must fail: {stderr}");
+    assert!(
+        stderr.contains("muscle [discard]") && stderr.contains("below the shortest admissible"),
+        "the muscle's own reason reaches the user: {stderr}"
+    );
+    assert!(stderr.contains("stopped at t = "), "{stderr}");
+    let last = rows.last().expect("the record up to the refused step is written").0;
+    assert!(last > 0.0 && last < 0.22, "stopped at {last} s");
+    let steps = rows.windows(2).all(|w| ((w[1].0 - w[0].0) - 1e-4).abs() < 1e-9);
+    assert!(steps, "every communication point before the stop is recorded");
+    assert!(rows.iter().all(|r| r.1.is_finite() && r.2.is_finite()));
 }

@@ -84,6 +84,9 @@ fn apply(leg: &mut Slave, muscle: &mut Slave, name: &str, value: &str) -> Result
 pub struct Run {
     pub table: Table,
     pub leg: LegGeometry,
+    /// Why the run ended before `duration`, if it did: the table holds every communication
+    /// point up to the step an FMU refused.
+    pub stopped: Option<String>,
 }
 
 /// Runs the coupled drop jump and records every coupling signal and internal state.
@@ -149,22 +152,32 @@ pub fn run(fmu_dir: &Path, opts: &Options) -> Result<Run, String> {
         Ok(())
     };
     let mut l_prev = l0;
+    let mut stopped = None;
     for i in 0..n {
         let t = i as f64 * opts.step;
         record(t, &mut leg, &mut muscle)?;
-        leg.do_step(t, opts.step)?;
-        let (l1, v1) = (leg.get_real(leg_l)?, leg.get_real(leg_v)?);
-        // Gauss–Seidel: the muscle sees the leg's new length by linear interpolation.
-        muscle.set_input_derivative(mus_l, (l1 - l_prev) / opts.step)?;
-        muscle.do_step(t, opts.step)?;
-        muscle.set_real(mus_l, l1)?;
-        muscle.set_input_derivative(mus_l, v1)?;
-        let (f, df) = (muscle.get_real(mus_f)?, muscle.output_derivative(mus_f)?);
-        leg.set_real(leg_f, f)?;
-        leg.set_input_derivative(leg_f, df)?;
-        l_prev = l1;
+        let mut step = || -> Result<(), String> {
+            leg.do_step(t, opts.step)?;
+            let (l1, v1) = (leg.get_real(leg_l)?, leg.get_real(leg_v)?);
+            // Gauss–Seidel: the muscle sees the leg's new length by linear interpolation.
+            muscle.set_input_derivative(mus_l, (l1 - l_prev) / opts.step)?;
+            muscle.do_step(t, opts.step)?;
+            muscle.set_real(mus_l, l1)?;
+            muscle.set_input_derivative(mus_l, v1)?;
+            let (f, df) = (muscle.get_real(mus_f)?, muscle.output_derivative(mus_f)?);
+            leg.set_real(leg_f, f)?;
+            leg.set_input_derivative(leg_f, df)?;
+            l_prev = l1;
+            Ok(())
+        };
+        if let Err(e) = step() {
+            stopped = Some(format!("stopped at t = {t} s: {e}"));
+            break;
+        }
     }
-    record(n as f64 * opts.step, &mut leg, &mut muscle)?;
+    if stopped.is_none() {
+        record(n as f64 * opts.step, &mut leg, &mut muscle)?;
+    }
     let mut parameter = |name: &str| leg.var(name).and_then(|v| leg.get_real(v.vr));
     let geometry = LegGeometry {
         foot_length: parameter("l_foot")?,
@@ -176,6 +189,7 @@ pub fn run(fmu_dir: &Path, opts: &Options) -> Result<Run, String> {
     Ok(Run {
         table,
         leg: geometry,
+        stopped,
     })
 }
 

@@ -174,6 +174,37 @@ impl Slave {
     }
 }
 
+/// Prints what the FMUs log (through the `fmi` crate's logger callback) on stderr, one line
+/// per message: instance, status, message. Problems are always logged by these FMUs.
+struct FmuMessages;
+
+impl log::Log for FmuMessages {
+    fn enabled(&self, _: &log::Metadata) -> bool {
+        true
+    }
+    fn log(&self, record: &log::Record) {
+        if record.module_path() != Some("logger") {
+            return;
+        }
+        // The fmi crate maps fmi2OK to Info and fmi2Discard to Trace.
+        let status = match record.level() {
+            log::Level::Error => "error",
+            log::Level::Warn => "warning",
+            log::Level::Trace => "discard",
+            _ => "ok",
+        };
+        eprintln!("{} [{status}] {}", record.target(), record.args());
+    }
+    fn flush(&self) {}
+}
+
+/// Sends the FMUs' log messages to stderr, for the rest of the process.
+pub fn print_fmu_messages() {
+    if log::set_logger(&FmuMessages).is_ok() {
+        log::set_max_level(log::LevelFilter::Trace);
+    }
+}
+
 impl Drop for Slave {
     fn drop(&mut self) {
         // SAFETY: the component is freed once, here.
