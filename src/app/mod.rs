@@ -3,4 +3,5 @@ pub mod dropjump;
 pub mod master;
 pub mod package;
 pub mod plot;
+pub mod ssp;
 pub mod table;

@@ -46,7 +46,7 @@ pub fn shared_library() -> Result<PathBuf, String> {
     }
 }
 
-fn escape(s: &str) -> String {
+pub fn escape(s: &str) -> String {
     s.replace('&', "&amp;")
         .replace('<', "&lt;")
         .replace('>', "&gt;")
@@ -113,42 +113,85 @@ fn index_html(src: &FmuSource) -> Result<String, String> {
     ))
 }
 
+/// One file of a reproducible zip archive.
+pub struct ZipEntry {
+    pub name: String,
+    pub data: Vec<u8>,
+    pub method: CompressionMethod,
+}
+
+impl ZipEntry {
+    pub fn deflated(name: String, data: Vec<u8>) -> Self {
+        ZipEntry {
+            name,
+            data,
+            method: CompressionMethod::Deflated,
+        }
+    }
+    pub fn stored(name: String, data: Vec<u8>) -> Self {
+        ZipEntry {
+            name,
+            data,
+            method: CompressionMethod::Stored,
+        }
+    }
+}
+
+/// Writes `entries` in their order, with fixed timestamps and permissions, so the same
+/// entries always give the same bytes.
+pub fn write_zip(path: &Path, entries: &[ZipEntry]) -> Result<(), String> {
+    if let Some(dir) = path.parent() {
+        std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    }
+    let file = std::fs::File::create(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let mut zip = ZipWriter::new(file);
+    for entry in entries {
+        let options = SimpleFileOptions::default()
+            .compression_method(entry.method)
+            .last_modified_time(DateTime::default())
+            .unix_permissions(0o644);
+        zip.start_file(entry.name.as_str(), options)
+            .map_err(|e| e.to_string())?;
+        zip.write_all(&entry.data).map_err(|e| e.to_string())?;
+    }
+    zip.finish().map_err(|e| e.to_string())?;
+    Ok(())
+}
+
 /// Writes the FMU and returns its path.
 pub fn write_fmu(src: &FmuSource, library: &Path, out_dir: &Path) -> Result<PathBuf, String> {
     let binary = std::fs::read(library).map_err(|e| format!("{}: {e}", library.display()))?;
-    std::fs::create_dir_all(out_dir).map_err(|e| format!("{}: {e}", out_dir.display()))?;
     let path = out_dir.join(format!("{}.fmu", src.identifier));
-    let file = std::fs::File::create(&path).map_err(|e| format!("{}: {e}", path.display()))?;
-    let mut zip = ZipWriter::new(file);
-    let options = SimpleFileOptions::default()
-        .compression_method(CompressionMethod::Deflated)
-        .last_modified_time(DateTime::default())
-        .unix_permissions(0o644);
-    let entries: [(String, &[u8]); 3] = [
-        (
+    let entries = [
+        ZipEntry::deflated(
             "modelDescription.xml".into(),
-            src.model_description.as_bytes(),
+            src.model_description.as_bytes().to_vec(),
         ),
-        (format!("binaries/linux64/{}.so", src.identifier), &binary),
-        (
+        ZipEntry::deflated(format!("binaries/linux64/{}.so", src.identifier), binary),
+        ZipEntry::deflated(
             "documentation/index.html".into(),
-            index_html(src)?.into_bytes().leak(),
+            index_html(src)?.into_bytes(),
         ),
     ];
-    for (name, data) in entries {
-        zip.start_file(name.as_str(), options)
-            .map_err(|e| e.to_string())?;
-        zip.write_all(data).map_err(|e| e.to_string())?;
-    }
-    zip.finish().map_err(|e| e.to_string())?;
+    write_zip(&path, &entries)?;
     Ok(path)
 }
 
-/// Packages every FMU into `out_dir`.
+/// Packages every FMU into `out_dir`, then the drop jump's SSP (`DropJump.ssp`) holding them.
 pub fn package_all(out_dir: &Path) -> Result<Vec<PathBuf>, String> {
     let lib = shared_library()?;
-    sources()
+    let sources = sources();
+    let mut written = Vec::new();
+    let mut fmus = std::collections::BTreeMap::new();
+    for s in &sources {
+        let path = write_fmu(s, &lib, out_dir)?;
+        fmus.insert(s.identifier.to_string(), path.clone());
+        written.push(path);
+    }
+    let descriptions: Vec<(&str, &str)> = sources
         .iter()
-        .map(|s| write_fmu(s, &lib, out_dir))
-        .collect()
+        .map(|s| (s.identifier, s.model_description))
+        .collect();
+    written.push(super::ssp::write_ssp(&descriptions, &fmus, out_dir)?);
+    Ok(written)
 }

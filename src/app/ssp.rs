@@ -1,0 +1,486 @@
+//! Writes `fmus/DropJump.ssp`: the thesis' drop jump as an SSP 1.0 package that SSP masters
+//! (libcosim, OMSimulator, fmpy's reader) can load without this repository's own master.
+//!
+//! The package holds `SystemStructure.ssd`, both FMUs under `resources/` and one SSV parameter
+//! set per component. Everything in it is derived from the FMUs' model descriptions: the
+//! connectors are each model's inputs and outputs, the parameter values its parameters' start
+//! values (the drop jump of Appendix 1), the units its unit definitions, the default experiment
+//! its `DefaultExperiment`. Only the system itself (which FMU plays which component, and the two
+//! connections) is written down here. Like the FMUs, the archive is byte-for-byte reproducible.
+
+use quick_xml::events::Event;
+use quick_xml::Reader;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use super::package::{escape, write_zip, ZipEntry};
+
+/// File name of the package in the output directory.
+pub const SSP_FILE: &str = "DropJump.ssp";
+
+/// (component name, modelIdentifier of its FMU), in the order the SSD lists them.
+pub const COMPONENTS: [(&str, &str); 2] =
+    [("footShank", "FootShank"), ("muscle", "MusculotendonUnit")];
+
+/// (start component, its output, end component, its input).
+pub const CONNECTIONS: [(&str, &str, &str, &str); 2] = [
+    ("footShank", "l_MT", "muscle", "l_MT"),
+    ("muscle", "F_MT", "footShank", "F_MT"),
+];
+
+/// One ScalarVariable of a model description, as far as the SSD needs it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ScalarVariable {
+    pub name: String,
+    pub causality: String,
+    /// Real, Integer, Boolean, String or Enumeration.
+    pub kind: String,
+    pub unit: Option<String>,
+    pub start: Option<String>,
+}
+
+/// A unit definition: its name and the attributes of its `BaseUnit` (kg, m, s, factor, ...).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Unit {
+    pub name: String,
+    pub base: Vec<(String, String)>,
+}
+
+/// What the SSD needs to know of one FMU, read from its model description.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Interface {
+    pub identifier: String,
+    pub variables: Vec<ScalarVariable>,
+    pub units: Vec<Unit>,
+    /// startTime, stopTime, stepSize of the DefaultExperiment, as written.
+    pub default_experiment: Option<(String, String, String)>,
+}
+
+impl Interface {
+    pub fn variable(&self, name: &str) -> Option<&ScalarVariable> {
+        self.variables.iter().find(|v| v.name == name)
+    }
+
+    fn unit(&self, name: &str) -> Option<&Unit> {
+        self.units.iter().find(|u| u.name == name)
+    }
+
+    /// The connectors of a component: every input and output the SSP type system can carry.
+    /// Enumerations are left out (libcosim refuses enumeration connectors outright).
+    pub fn connectors(&self) -> impl Iterator<Item = &ScalarVariable> {
+        self.variables.iter().filter(|v| {
+            matches!(v.causality.as_str(), "input" | "output") && v.kind != "Enumeration"
+        })
+    }
+
+    /// The parameters the SSV sets: every parameter with a start value, except enumerations
+    /// (libcosim aborts on `ssv:Enumeration`), which keep their start values.
+    pub fn parameters(&self) -> impl Iterator<Item = &ScalarVariable> {
+        self.variables
+            .iter()
+            .filter(|v| v.causality == "parameter" && v.start.is_some() && v.kind != "Enumeration")
+    }
+}
+
+fn attributes(e: &quick_xml::events::BytesStart) -> Result<Vec<(String, String)>, String> {
+    e.attributes()
+        .map(|a| {
+            let a = a.map_err(|e| e.to_string())?;
+            let value = a
+                .normalized_value(quick_xml::XmlVersion::Implicit1_0)
+                .map_err(|e| e.to_string())?;
+            Ok((a.key.as_ref().to_string(), value.into_owned()))
+        })
+        .collect()
+}
+
+fn get(attrs: &[(String, String)], key: &str) -> Option<String> {
+    attrs.iter().find(|(k, _)| k == key).map(|(_, v)| v.clone())
+}
+
+/// Reads the parts of a model description the SSD is made of.
+pub fn parse_interface(xml: &str) -> Result<Interface, String> {
+    let mut reader = Reader::from_str(xml);
+    let mut interface = Interface {
+        identifier: String::new(),
+        variables: Vec::new(),
+        units: Vec::new(),
+        default_experiment: None,
+    };
+    let mut stack: Vec<String> = Vec::new();
+    loop {
+        let event = reader.read_event().map_err(|e| e.to_string())?;
+        let (e, empty) = match &event {
+            Event::Start(e) => (e.clone(), false),
+            Event::Empty(e) => (e.clone(), true),
+            Event::End(_) => {
+                stack.pop();
+                continue;
+            }
+            Event::Eof => break,
+            _ => continue,
+        };
+        let name = e.name().as_ref().to_string();
+        let a = attributes(&e)?;
+        let parent = stack.last().map(String::as_str).unwrap_or("");
+        match (parent, name.as_str()) {
+            ("fmiModelDescription", "CoSimulation") => {
+                interface.identifier = get(&a, "modelIdentifier").unwrap_or_default();
+            }
+            ("fmiModelDescription", "DefaultExperiment") => {
+                interface.default_experiment = Some((
+                    get(&a, "startTime").unwrap_or_else(|| "0".into()),
+                    get(&a, "stopTime").ok_or("DefaultExperiment has no stopTime")?,
+                    get(&a, "stepSize").ok_or("DefaultExperiment has no stepSize")?,
+                ));
+            }
+            ("UnitDefinitions", "Unit") => interface.units.push(Unit {
+                name: get(&a, "name").ok_or("Unit without a name")?,
+                base: Vec::new(),
+            }),
+            ("Unit", "BaseUnit") => {
+                if let Some(u) = interface.units.last_mut() {
+                    u.base = a.clone();
+                }
+            }
+            ("ModelVariables", "ScalarVariable") => interface.variables.push(ScalarVariable {
+                name: get(&a, "name").ok_or("ScalarVariable without a name")?,
+                causality: get(&a, "causality").unwrap_or_else(|| "local".into()),
+                kind: String::new(),
+                unit: None,
+                start: None,
+            }),
+            (
+                "ScalarVariable",
+                kind @ ("Real" | "Integer" | "Boolean" | "String" | "Enumeration"),
+            ) => {
+                if let Some(v) = interface.variables.last_mut() {
+                    v.kind = kind.to_string();
+                    v.unit = get(&a, "unit");
+                    v.start = get(&a, "start");
+                }
+            }
+            _ => {}
+        }
+        if !empty {
+            stack.push(name);
+        }
+    }
+    if interface.identifier.is_empty() {
+        return Err("no CoSimulation/@modelIdentifier".into());
+    }
+    Ok(interface)
+}
+
+/// `<ssc:Unit>` elements for `names`, each defined once, in the order first used.
+fn units_xml(names: &[String], interfaces: &[&Interface], indent: &str) -> Result<String, String> {
+    let mut defined: BTreeMap<&str, &Unit> = BTreeMap::new();
+    let mut out = String::new();
+    for name in names {
+        if defined.contains_key(name.as_str()) {
+            continue;
+        }
+        let mut found: Option<&Unit> = None;
+        for unit in interfaces.iter().filter_map(|i| i.unit(name)) {
+            match found {
+                Some(f) if f.base != unit.base => {
+                    return Err(format!("unit {name} is defined differently by two FMUs"))
+                }
+                _ => found = Some(unit),
+            }
+        }
+        let unit = found.ok_or_else(|| format!("unit {name} is used but not defined"))?;
+        defined.insert(name, unit);
+        let base: String = unit
+            .base
+            .iter()
+            .map(|(k, v)| format!(" {k}=\"{}\"", escape(v)))
+            .collect();
+        out += &format!(
+            "{indent}<ssc:Unit name=\"{}\">\n{indent}  <ssc:BaseUnit{base}/>\n{indent}</ssc:Unit>\n",
+            escape(&unit.name)
+        );
+    }
+    Ok(out)
+}
+
+fn type_element(prefix: &str, v: &ScalarVariable, value: Option<&str>) -> String {
+    let mut attrs = String::new();
+    if let Some(x) = value {
+        attrs += &format!(" value=\"{}\"", escape(x));
+    }
+    if v.kind == "Real" {
+        if let Some(u) = &v.unit {
+            attrs += &format!(" unit=\"{}\"", escape(u));
+        }
+    }
+    format!("<{prefix}:{}{attrs}/>", v.kind)
+}
+
+/// The SSV parameter set of one component: its parameters at their start values.
+pub fn ssv(component: &str, interface: &Interface) -> Result<String, String> {
+    let mut params = String::new();
+    let mut units = Vec::new();
+    for v in interface.parameters() {
+        let start = v.start.as_deref().unwrap_or_default();
+        let ok = match v.kind.as_str() {
+            "Real" => start.parse::<f64>().is_ok_and(f64::is_finite),
+            "Integer" => start.parse::<i32>().is_ok(),
+            _ => true,
+        };
+        if !ok {
+            return Err(format!(
+                "{}: start value {start} of {} is not a {}",
+                interface.identifier, v.name, v.kind
+            ));
+        }
+        let start = match (v.kind.as_str(), start) {
+            ("Boolean", "1") => "true",
+            ("Boolean", "0") => "false",
+            (_, s) => s,
+        };
+        if v.kind == "Real" {
+            units.extend(v.unit.clone());
+        }
+        params += &format!(
+            "    <ssv:Parameter name=\"{}\">\n      {}\n    </ssv:Parameter>\n",
+            escape(&v.name),
+            type_element("ssv", v, Some(start))
+        );
+    }
+    let skipped: Vec<&str> = interface
+        .variables
+        .iter()
+        .filter(|v| v.causality == "parameter" && v.kind == "Enumeration")
+        .map(|v| v.name.as_str())
+        .collect();
+    let note = if skipped.is_empty() {
+        String::new()
+    } else {
+        format!(
+            "  <!-- Not set here, so at their start values: {} (enumerations; libcosim cannot read ssv:Enumeration). -->\n",
+            skipped.join(", ")
+        )
+    };
+    Ok(format!(
+        concat!(
+                "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n",
+                "<ssv:ParameterSet xmlns:ssc=\"http://ssp-standard.org/SSP1/SystemStructureCommon\" xmlns:ssv=\"http://ssp-standard.org/SSP1/SystemStructureParameterValues\" version=\"1.0\" name=\"{name}\">\n",
+                "{note}  <ssv:Parameters>\n{params}  </ssv:Parameters>\n  <ssv:Units>\n{units}  </ssv:Units>\n</ssv:ParameterSet>\n",
+            ),
+        name = escape(component),
+        note = note,
+        params = params,
+        units = units_xml(&units, &[interface], "    ")?,
+    ))
+}
+
+/// Where the SSD keeps a component's FMU and parameter set.
+pub fn fmu_resource(identifier: &str) -> String {
+    format!("resources/{identifier}.fmu")
+}
+pub fn ssv_resource(component: &str) -> String {
+    format!("resources/{component}.ssv")
+}
+
+/// `SystemStructure.ssd` for the components (name, interface) and CONNECTIONS.
+pub fn ssd(components: &[(&str, &Interface)]) -> Result<String, String> {
+    let find = |c: &str| {
+        components
+            .iter()
+            .find(|(n, _)| *n == c)
+            .map(|(_, i)| *i)
+            .ok_or_else(|| format!("no component {c}"))
+    };
+    let mut connections = String::new();
+    for (from, out, to, inp) in CONNECTIONS {
+        let (a, b) = (find(from)?, find(to)?);
+        let va = a
+            .variable(out)
+            .filter(|v| v.causality == "output")
+            .ok_or_else(|| format!("{} has no output {out}", a.identifier))?;
+        let vb = b
+            .variable(inp)
+            .filter(|v| v.causality == "input")
+            .ok_or_else(|| format!("{} has no input {inp}", b.identifier))?;
+        if va.kind != vb.kind || va.unit != vb.unit {
+            return Err(format!(
+                "{from}.{out} ({} {:?}) and {to}.{inp} ({} {:?}) differ in type or unit",
+                va.kind, va.unit, vb.kind, vb.unit
+            ));
+        }
+        connections += &format!(
+            "      <ssd:Connection startElement=\"{from}\" startConnector=\"{out}\" endElement=\"{to}\" endConnector=\"{inp}\"/>\n"
+        );
+    }
+    let mut elements = String::new();
+    let mut units = Vec::new();
+    for (name, i) in components {
+        let mut connectors = String::new();
+        for v in i.connectors() {
+            if v.kind == "Real" {
+                units.extend(v.unit.clone());
+            }
+            connectors += &format!(
+                "          <ssd:Connector name=\"{}\" kind=\"{}\">{}</ssd:Connector>\n",
+                escape(&v.name),
+                v.causality,
+                type_element("ssc", v, None)
+            );
+        }
+        elements += &format!(
+            concat!(
+                "      <ssd:Component name=\"{name}\" type=\"application/x-fmu-sharedlibrary\" source=\"{source}\">\n",
+                "        <ssd:Connectors>\n{connectors}        </ssd:Connectors>\n",
+                "        <ssd:ParameterBindings>\n          <ssd:ParameterBinding source=\"{ssv}\"/>\n        </ssd:ParameterBindings>\n",
+                "      </ssd:Component>\n",
+            ),
+            name = name,
+            connectors = connectors,
+            source = fmu_resource(&i.identifier),
+            ssv = ssv_resource(name),
+        );
+    }
+    let experiments: Vec<_> = components
+        .iter()
+        .filter_map(|(_, i)| i.default_experiment.clone())
+        .collect();
+    let experiment = match experiments.first() {
+        Some(first) if experiments.iter().all(|e| e == first) => {
+            let (start, stop, step) = first;
+            format!(
+                concat!(
+                "  <ssd:DefaultExperiment startTime=\"{start}\" stopTime=\"{stop}\">\n",
+                "    <ssd:Annotations>\n",
+                "      <ssc:Annotation type=\"com.opensimulationplatform\">\n",
+                "        <osp:Algorithm>\n",
+                "          <osp:FixedStepAlgorithm baseStepSize=\"{step}\"/>\n",
+                "        </osp:Algorithm>\n",
+                "      </ssc:Annotation>\n",
+                "    </ssd:Annotations>\n",
+                "  </ssd:DefaultExperiment>\n",
+            ),
+                start = start,
+                stop = stop,
+                step = step,
+            )
+        }
+        Some(_) => return Err("the FMUs' DefaultExperiments differ".into()),
+        None => String::new(),
+    };
+    let interfaces: Vec<&Interface> = components.iter().map(|(_, i)| *i).collect();
+    Ok(format!(
+        concat!(
+                "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n",
+                "<ssd:SystemStructureDescription xmlns:ssc=\"http://ssp-standard.org/SSP1/SystemStructureCommon\" xmlns:ssd=\"http://ssp-standard.org/SSP1/SystemStructureDescription\" xmlns:osp=\"http://opensimulationplatform.com/SSP/OSPAnnotations\" version=\"1.0\" name=\"DropJump\" generationTool=\"dropjump-fmu\">\n",
+                "  <ssd:System name=\"DropJump\" description=\"Stalbom (2008, KTH) drop jump, 0.22 s ground contact: FootShank.fmu and MusculotendonUnit.fmu coupled through the soleus length and force\">\n",
+                "    <ssd:Elements>\n{elements}    </ssd:Elements>\n",
+                "    <ssd:Connections>\n{connections}    </ssd:Connections>\n",
+                "  </ssd:System>\n",
+                "  <ssd:Units>\n{units}  </ssd:Units>\n{experiment}</ssd:SystemStructureDescription>\n",
+            ),
+        elements = elements,
+        connections = connections,
+        experiment = experiment,
+        units = units_xml(&units, &interfaces, "    ")?,
+    ))
+}
+
+/// Writes `out_dir/DropJump.ssp` from the model descriptions (`sources`) and the FMU files
+/// (`fmus`, by modelIdentifier) and returns its path.
+pub fn write_ssp(
+    sources: &[(&str, &str)],
+    fmus: &BTreeMap<String, PathBuf>,
+    out_dir: &Path,
+) -> Result<PathBuf, String> {
+    let interfaces: BTreeMap<String, Interface> = sources
+        .iter()
+        .map(|(id, xml)| {
+            parse_interface(xml)
+                .map(|i| (id.to_string(), i))
+                .map_err(|e| format!("{id}: {e}"))
+        })
+        .collect::<Result<_, _>>()?;
+    let components: Vec<(&str, &Interface)> = COMPONENTS
+        .iter()
+        .map(|(name, id)| {
+            interfaces
+                .get(*id)
+                .map(|i| (*name, i))
+                .ok_or_else(|| format!("no model description for {id}"))
+        })
+        .collect::<Result<_, _>>()?;
+    let mut entries = vec![ZipEntry::deflated(
+        "SystemStructure.ssd".into(),
+        ssd(&components)?.into_bytes(),
+    )];
+    for (_, i) in &components {
+        let path = fmus
+            .get(&i.identifier)
+            .ok_or_else(|| format!("{}.fmu was not written", i.identifier))?;
+        let bytes = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
+        // An FMU is a zip already: stored, not compressed again.
+        entries.push(ZipEntry::stored(fmu_resource(&i.identifier), bytes));
+    }
+    for (name, i) in &components {
+        entries.push(ZipEntry::deflated(
+            ssv_resource(name),
+            ssv(name, i)?.into_bytes(),
+        ));
+    }
+    let path = out_dir.join(SSP_FILE);
+    write_zip(&path, &entries)?;
+    Ok(path)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use dropjump_fmu::fmu;
+
+    fn interfaces() -> (Interface, Interface) {
+        (
+            parse_interface(fmu::foot_shank::interface::MODEL_DESCRIPTION).unwrap(),
+            parse_interface(fmu::musculotendon_unit::interface::MODEL_DESCRIPTION).unwrap(),
+        )
+    }
+
+    #[test]
+    fn connectors_are_the_generated_inputs_and_outputs() {
+        // The parsed XML and build.rs's generated table must agree on who is input and output.
+        use dropjump_fmu::fmi2::variables::Causality;
+        let (leg, muscle) = interfaces();
+        for (i, table) in [
+            (&leg, fmu::foot_shank::interface::VARIABLES),
+            (&muscle, fmu::musculotendon_unit::interface::VARIABLES),
+        ] {
+            let from_xml: Vec<&str> = i.connectors().map(|v| v.name.as_str()).collect();
+            let from_table: Vec<&str> = table
+                .iter()
+                .filter(|v| matches!(v.causality, Causality::Input | Causality::Output))
+                .map(|v| v.name)
+                .collect();
+            assert_eq!(from_xml, from_table);
+        }
+        for name in ["footAngle", "ankleAngle", "GRF", "l_MT", "F_MT"] {
+            assert!(leg.connectors().any(|v| v.name == name), "{name}");
+        }
+    }
+
+    #[test]
+    fn ssd_refuses_a_connection_to_a_missing_variable() {
+        let (mut leg, muscle) = interfaces();
+        leg.variables.retain(|v| v.name != "l_MT");
+        let err = ssd(&[("footShank", &leg), ("muscle", &muscle)]).unwrap_err();
+        assert!(err.contains("no output l_MT"), "{err}");
+    }
+
+    #[test]
+    fn ssv_leaves_enumerations_out_and_keeps_start_strings() {
+        let (leg, _) = interfaces();
+        let text = ssv("footShank", &leg).unwrap();
+        assert!(!text.contains("name=\"torqueModel\">"));
+        assert!(text.contains("<ssv:Real value=\"0.9424777960769379\" unit=\"rad\"/>"));
+        assert!(text.contains("<ssv:Integer value=\"2\"/>"));
+    }
+}
