@@ -20,6 +20,7 @@ from master import MTU
 REPO = Path(__file__).resolve().parents[2]
 FMU_PATH = REPO / "fmus" / "MusculotendonUnit.fmu"
 FOOT_SHANK_PATH = REPO / "fmus" / "FootShank.fmu"
+SSP_PATH = REPO / "fmus" / "DropJump.ssp"
 
 _MEASURED = []
 
@@ -90,6 +91,17 @@ def new_leg(footshank):
         leg.free()
 
 
+# --- DropJump.ssp
+
+
+@pytest.fixture(scope="session")
+def ssp_path():
+    if not SSP_PATH.is_file():
+        pytest.fail(f"{SSP_PATH} does not exist: build it with `cargo run --release -- package` "
+                    f"in {REPO}", pytrace=False)
+    return SSP_PATH
+
+
 @pytest.fixture
 def measured(request):
     """Records a figure worth quoting: printed now and listed again at the end of the run."""
@@ -106,3 +118,26 @@ def pytest_terminal_summary(terminalreporter):
         terminalreporter.section("measured")
         for line in _MEASURED:
             terminalreporter.write_line(line)
+
+
+# --- FMUs of "another vendor": pythonfmu exports of the Python reference models
+
+
+VENDOR_DIR = Path(__file__).resolve().parent / "vendor"
+
+
+@pytest.fixture(scope="session")
+def vendor_fmus(tmp_path_factory):
+    """{"leg": ExtractedFMU, "muscle": ExtractedFMU}: FootShankPy.fmu and MusculotendonUnitPy.fmu,
+    built with pythonfmu from tests/python/vendor/*.py and the reference models they import."""
+    from pythonfmu.builder import FmuBuilder
+
+    out = tmp_path_factory.mktemp("vendor")
+    here = Path(__file__).resolve().parent
+    built = {}
+    for key, script, model in (("leg", "FootShankPy.py", "leg_reference.py"),
+                               ("muscle", "MusculotendonUnitPy.py", "mtu_reference.py")):
+        path = FmuBuilder.build_FMU(VENDOR_DIR / script, dest=out, project_files=[here / model])
+        unzipdir = fmpy.extract(str(path), unzipdir=str(tmp_path_factory.mktemp(key)))
+        built[key] = ExtractedFMU(Path(path), unzipdir, fmpy.read_model_description(unzipdir))
+    return built

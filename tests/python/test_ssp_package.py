@@ -18,16 +18,7 @@ from fmpy.ssp.ssd import read_ssd
 
 from conftest import REPO
 
-SSP_PATH = REPO / "fmus" / "DropJump.ssp"
 COMPONENTS = {"footShank": "FootShank", "muscle": "MusculotendonUnit"}
-
-
-@pytest.fixture(scope="session")
-def ssp_path():
-    if not SSP_PATH.is_file():
-        pytest.fail(f"{SSP_PATH} does not exist: build it with `cargo run --release -- package` "
-                    f"in {REPO}", pytrace=False)
-    return SSP_PATH
 
 
 @pytest.fixture(scope="module")
