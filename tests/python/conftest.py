@@ -113,6 +113,14 @@ def measured(request):
     return record
 
 
+def pytest_configure(config):
+    config.addinivalue_line(
+        "markers",
+        "initialization_rule: the MT unit starts at the equilibrium of the first real l_MT it is "
+        "given, whether the master sets it in initialization mode or only after exit "
+        "(test_master_initialization.py)")
+
+
 def pytest_terminal_summary(terminalreporter):
     if _MEASURED:
         terminalreporter.section("measured")
