@@ -1,11 +1,13 @@
 #!/usr/bin/env bash
 # Installs what the build and the tests need on a fresh Debian machine with Rust and Python:
-# libclang (bindgen in fmi-sys), the DejaVu font (figure text), a Python venv with pinned packages.
+# libclang (bindgen in fmi-sys), the DejaVu font (figure text), libatomic (libcosimpy's libcosimc),
+# a Python venv with pinned packages.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 need=()
 [ -n "$(ls /usr/lib/llvm-*/lib/libclang*.so* 2>/dev/null)" ] || need+=(libclang-dev)
 [ -f /usr/share/fonts/truetype/dejavu/DejaVuSans.ttf ] || need+=(fonts-dejavu-core)
+/sbin/ldconfig -p 2>/dev/null | grep -q 'libatomic\.so\.1 ' || need+=(libatomic1)
 if [ ${#need[@]} -gt 0 ]; then
   SUDO=""; [ "$(id -u)" = 0 ] || SUDO=sudo
   $SUDO apt-get update -qq
