@@ -165,11 +165,19 @@ def test_leg_outputs_follow_a_start_angle_set_in_initialization_mode(new_leg):
 # --- fmpy's basic SSP simulator
 
 
-def test_fmpy_simulate_ssp_is_refused_with_a_clear_message(ssp_path, capfd, measured):
+def test_fmpy_simulate_ssp_is_refused_with_a_clear_message(ssp_path, capfd, measured,
+                                                          monkeypatch, tmp_path):
     """simulate_ssp starts every connector at 0.0 and sets inputs before each step, so the
     muscle's first length is 0 m. Not supported: the muscle refuses it and says why."""
+    import tempfile
+
+    import fmpy
+    from fmpy.ssp import simulation
     from fmpy.ssp.simulation import simulate_ssp
 
+    # simulate_ssp leaves its unzipped copies behind when a call fails: unzip into tmp_path.
+    monkeypatch.setattr(simulation, "extract",
+                        lambda filename: fmpy.extract(filename, tempfile.mkdtemp(dir=tmp_path)))
     logged = len(LOG)
     with pytest.raises(FMICallException, match="fmi2SetReal"):
         simulate_ssp(str(ssp_path), stop_time=0.22, step_size=1e-4)
