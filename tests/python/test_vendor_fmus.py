@@ -88,11 +88,9 @@ def mixed_libcosim(fmu, footshank, vendor_fmus, tmp_path_factory):
 
 def test_python_leg_starts_where_the_rust_leg_does(vendor_fmus, new_leg, measured):
     """Both legs in initialization mode: same start pose, from independent code."""
-    from leg_master import Leg as LegWrapper
-
     names = ("l_MT", "v_MT", "footAngle", "ankleAngle")
     rust = new_leg()
-    python = LegWrapper(vendor_fmus["leg"])
+    python = Leg(vendor_fmus["leg"])
     try:
         for s in (rust.slave, python.slave):
             s.setupExperiment(startTime=0.0)
