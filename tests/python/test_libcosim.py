@@ -85,18 +85,21 @@ def jacobi_minus_gauss_seidel(libcosim_runs, gauss_seidel_runs, h):
     a, b = poses(lc["footAngle"], lc["ankleAngle"]), poses(gs["footAngle"], gs["ankleAngle"])
     diff = {p: (a[p][0] - b[p][0], a[p][1] - b[p][1]) for p in a}
     worst = np.max(np.abs(np.degrees(lc["footAngle"] - gs["footAngle"][1:])))
-    return diff, worst
+    worst_ankle = np.max(np.abs(np.degrees(lc["ankleAngle"] - gs["ankleAngle"][1:])))
+    return diff, worst, worst_ankle
 
 
 def test_jacobi_lag_is_first_order_in_the_step(libcosim_runs, gauss_seidel_runs, measured):
-    coarse, worst_coarse = jacobi_minus_gauss_seidel(libcosim_runs, gauss_seidel_runs, 1e-4)
-    fine, worst_fine = jacobi_minus_gauss_seidel(libcosim_runs, gauss_seidel_runs, 5e-5)
+    coarse, worst_coarse, ankle_coarse = jacobi_minus_gauss_seidel(libcosim_runs,
+                                                                   gauss_seidel_runs, 1e-4)
+    fine, worst_fine, ankle_fine = jacobi_minus_gauss_seidel(libcosim_runs, gauss_seidel_runs,
+                                                             5e-5)
     for pose in coarse:
         measured(f"libcosim − Gauss–Seidel at {pose}: h = 1e-4 s: dfoot {coarse[pose][0]:+.4f}°, "
                  f"dankle {coarse[pose][1]:+.4f}°; h = 5e-5 s: dfoot {fine[pose][0]:+.4f}°, "
                  f"dankle {fine[pose][1]:+.4f}°")
-    measured(f"largest |footAngle difference| over the run: {worst_coarse:.4f}° (h = 1e-4 s), "
-             f"{worst_fine:.4f}° (h = 5e-5 s)")
+    measured(f"largest difference over the run: footAngle {worst_coarse:.4f}°, ankleAngle "
+             f"{ankle_coarse:.4f}° (h = 1e-4 s); {worst_fine:.4f}°, {ankle_fine:.4f}° (h = 5e-5 s)")
     for pose in coarse:
         for k in (0, 1):
             # Jacobi lags: lower angles than Gauss–Seidel, by less than the thesis tolerance,
