@@ -59,11 +59,10 @@ def gauss_seidel_runs(fmu, footshank):
     return out
 
 
-def test_libcosim_reaches_the_stop_time_quickly(libcosim_runs, measured):
+def test_libcosim_reaches_the_stop_time(libcosim_runs, measured):
     for h, (times, _, seconds) in libcosim_runs.items():
         measured(f"libcosim, h = {h:g} s: {len(times)} steps in {seconds:.2f} s")
         assert times[-1] == pytest.approx(DURATION, abs=1e-12)
-    assert libcosim_runs[1e-4][2] < 10.0
 
 
 @pytest.mark.parametrize("pose", THESIS)

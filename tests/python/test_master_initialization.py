@@ -29,12 +29,6 @@ P = ref.Parameters()
 FIRST, SECOND = 0.3050, 0.3070  # m: two lengths the muscle may be handed, both near the drop jump's
 LAMBDA_TOLERANCE = 1e-8  # the FMU's own equilibrium solver and integration tolerance
 
-LEAD_CHANGE = pytest.mark.xfail(
-    reason="needs the lead's change to src/fmu/musculotendon_unit.rs (the first l_MT set after "
-           "fmi2ExitInitializationMode re-solves the equilibrium); remove this mark once merged",
-    strict=False)
-
-
 def equilibrium(l_MT):
     (root,) = ref.isometric_equilibria(l_MT / P.l_Mopt, P)
     return root
@@ -74,7 +68,6 @@ def test_no_length_at_all_starts_from_the_start_value(new_mtu):
 
 
 @pytest.mark.initialization_rule
-@LEAD_CHANGE
 def test_first_length_after_exit_resolves_the_equilibrium(new_mtu, measured):
     mtu = new_mtu()
     mtu.slave.setupExperiment(startTime=0.0)
@@ -97,7 +90,6 @@ def test_first_length_after_exit_resolves_the_equilibrium(new_mtu, measured):
 
 
 @pytest.mark.initialization_rule
-@LEAD_CHANGE
 def test_first_length_after_exit_is_not_resolved_once_stepped(new_mtu):
     """After the first fmi2DoStep a new length is an input change, never a new start."""
     mtu = new_mtu()
