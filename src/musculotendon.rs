@@ -47,8 +47,8 @@ pub struct Configuration {
     pub phi_t: f64,
     pub phi_se: f64,
     pub phi_pe: f64,
-    /// φ_CE = a · φ_CEL · φ_CEV(v_CE), Eq. 11; equals φ_SE unless v_CE is clamped.
-    pub phi_ce: f64,
+    pub activation: f64,
+    /// φ_CEL(λ_CE), Eq. 13
     pub phi_cel: f64,
     /// Dimensionless CE velocity of Eq. 14, inside [−2, 2.5].
     pub v_ce: f64,
@@ -59,6 +59,10 @@ pub struct Configuration {
     pub k_se: f64,
     pub k_pe: f64,
 }
+
+/// A Newton correction this small ends the force-balance solve: with |g″/2g′| ≲ 50 (the SE's
+/// exponential has rate 100), the error left after it is ≲ 50 δ² < 1e-16, below an ulp of λ_SE.
+const NEWTON_CONVERGED: f64 = 1e-9;
 
 /// Solves the force balance φ_T(λ_MT − λ_SE − λ_CE) = φ_SE(λ_SE) + φ_PE(λ_SE + λ_CE) for λ_SE
 /// by Newton's method inside a bracket that shrinks with every iterate. The residual is
@@ -92,9 +96,14 @@ pub fn solve_series_elastic(lambda_mt: f64, lambda_ce: f64, lambda_t0: f64, gues
             hi = s;
         }
         let newton = s - g / dg;
-        let next = if dg < 0.0 && newton > lo && newton < hi {
-            newton
-        } else if lo.is_finite() {
+        if dg < 0.0 && newton > lo && newton < hi {
+            if (newton - s).abs() <= NEWTON_CONVERGED {
+                return newton;
+            }
+            s = newton;
+            continue;
+        }
+        let next = if lo.is_finite() {
             0.5 * (lo + hi)
         } else {
             // No lower bracket yet: step down until the tendon pulls harder than SE + PE.
@@ -116,8 +125,20 @@ pub fn configuration(
     activation: f64,
     guess: f64,
 ) -> Configuration {
+    let lambda_se = solve_series_elastic(lambda_mt, lambda_ce, p.tendon_slack(), guess);
+    balanced_configuration(p, lambda_mt, lambda_ce, lambda_se, activation)
+}
+
+/// The configuration at (λ_MT, λ_CE, activation) for `lambda_se`, the solution of the force
+/// balance there (not checked): everything else follows without iteration.
+pub fn balanced_configuration(
+    p: &Parameters,
+    lambda_mt: f64,
+    lambda_ce: f64,
+    lambda_se: f64,
+    activation: f64,
+) -> Configuration {
     let lambda_t0 = p.tendon_slack();
-    let lambda_se = solve_series_elastic(lambda_mt, lambda_ce, lambda_t0, guess);
     let lambda_m = lambda_se + lambda_ce;
     let lambda_t = lambda_mt - lambda_m;
     let tendon_strain = (lambda_t - lambda_t0) / lambda_t0;
@@ -137,7 +158,7 @@ pub fn configuration(
         phi_t,
         phi_se,
         phi_pe,
-        phi_ce: activation * phi_cel * ForceVelocity.value(v_ce),
+        activation,
         phi_cel,
         v_ce,
         rupture,
@@ -148,6 +169,22 @@ pub fn configuration(
 }
 
 impl Configuration {
+    /// φ_CE = a · φ_CEL · φ_CEV(v_CE), Eq. 11; equals φ_SE unless v_CE is clamped.
+    pub fn phi_ce(&self) -> f64 {
+        self.activation * self.phi_cel * ForceVelocity.value(self.v_ce)
+    }
+
+    /// λ_SE at a nearby (λ_MT, λ_CE) to first order, from the implicit force balance:
+    /// the warm start of the next solve.
+    pub fn predict_series_elastic(&self, lambda_mt: f64, lambda_ce: f64) -> f64 {
+        let stiffness = self.k_t + self.k_se + self.k_pe;
+        if !(stiffness > 0.0) {
+            return self.lambda_se;
+        }
+        let (dmt, dce) = (lambda_mt - self.lambda_mt, lambda_ce - self.lambda_ce);
+        self.lambda_se + (self.k_t * dmt - (self.k_t + self.k_pe) * dce) / stiffness
+    }
+
     /// dλ_CE/dt (Eq. 17), zero while the CE is held at λ_CEmin and would shorten further.
     pub fn lambda_ce_rate(&self, p: &Parameters) -> f64 {
         if self.lambda_ce <= ForceLength::roots().0 && self.v_ce < 0.0 {
@@ -198,8 +235,11 @@ pub fn isometric_equilibrium(
     let (lo, hi) = ForceLength::roots();
     let lambda_t0 = p.tendon_slack();
     // Positive where the SE force exceeds what the CE holds at rest: the CE would lengthen.
-    let imbalance = |lce: f64| {
-        let s = solve_series_elastic(lambda_mt, lce, lambda_t0, f64::NAN);
+    // Each solve starts from the last one's λ_SE, a few Newton steps away.
+    let mut guess = f64::NAN;
+    let mut imbalance = |lce: f64| {
+        let s = solve_series_elastic(lambda_mt, lce, lambda_t0, guess);
+        guess = s;
         SeriesElastic.value(s) - activation * ForceLength.value(lce)
     };
     let upper = hi.min(lambda_mt - lambda_t0 - SeriesElastic::slack_length());
@@ -276,7 +316,8 @@ pub struct TooShort {
 
 struct Dynamics<'a> {
     unit: &'a Musculotendon,
-    guess: f64,
+    /// The configuration of the last evaluation, which warm-starts the next.
+    last: Configuration,
     rupture: bool,
 }
 
@@ -288,14 +329,10 @@ impl Rhs<1> for Dynamics<'_> {
         if !(length >= u.params.min_mt_length()) {
             return Err(TooShort { length, time: t });
         }
-        let c = configuration(
-            &u.params,
-            length / u.params.optimal_fiber_length,
-            y[0],
-            u.activation,
-            self.guess,
-        );
-        self.guess = c.lambda_se;
+        let lambda_mt = length / u.params.optimal_fiber_length;
+        let guess = self.last.predict_series_elastic(lambda_mt, y[0]);
+        let c = configuration(&u.params, lambda_mt, y[0], u.activation, guess);
+        self.last = c;
         self.rupture |= c.rupture;
         Ok([c.lambda_ce_rate(&u.params)])
     }
@@ -360,8 +397,15 @@ impl Musculotendon {
         Ok(())
     }
 
-    /// Integrates λ_CE from `t` to `t + h`. On error nothing changes.
-    pub fn step(&mut self, t: f64, h: f64) -> Result<StepReport, TooShort> {
+    /// Integrates λ_CE from `t` to `t + h`, starting from `start`, the configuration at `t`
+    /// as [`Musculotendon::configuration`] gives it (computed here if `None`). Returns the
+    /// configuration at `t + h`, the next step's start. On error nothing changes.
+    pub fn step(
+        &mut self,
+        t: f64,
+        h: f64,
+        start: Option<Configuration>,
+    ) -> Result<(StepReport, Configuration), TooShort> {
         // The input is linear in t, so checking the end of the step covers all of it.
         let end = self.input.at(t + h);
         if !(end >= self.params.min_mt_length()) {
@@ -370,23 +414,44 @@ impl Musculotendon {
                 time: t + h,
             });
         }
+        let y0 = [self.lambda_ce];
+        let start = match start {
+            Some(c) => c,
+            None => {
+                if !(self.input.at(t) >= self.params.min_mt_length()) {
+                    return Err(TooShort {
+                        length: self.input.at(t),
+                        time: t,
+                    });
+                }
+                self.configuration(t)
+            }
+        };
         let mut dynamics = Dynamics {
             unit: self,
-            guess: self.lambda_se,
-            rupture: false,
+            last: start,
+            rupture: start.rupture,
         };
-        let y0 = [self.lambda_ce];
-        let dy0 = dynamics.eval(t, &y0)?;
+        let dy0 = [start.lambda_ce_rate(&self.params)];
         let mut integrator = self.integrator;
         let (y, _) = integrator.advance(&mut dynamics, t, h, y0, dy0)?;
         let report = StepReport {
             rupture: dynamics.rupture,
         };
-        let guess = dynamics.guess;
+        // The last evaluation is the end of the step unless the step ended on a projection
+        // or a sliver short of t + h; then the end is solved from it.
+        let lambda_mt = self.lambda_mt(t + h);
+        let last = dynamics.last;
+        let end = if last.lambda_mt == lambda_mt && last.lambda_ce == y[0] {
+            last
+        } else {
+            let guess = last.predict_series_elastic(lambda_mt, y[0]);
+            configuration(&self.params, lambda_mt, y[0], self.activation, guess)
+        };
         self.lambda_ce = y[0];
-        self.lambda_se = guess;
+        self.lambda_se = end.lambda_se;
         self.integrator = integrator;
-        Ok(report)
+        Ok((report, end))
     }
 }
 
@@ -475,7 +540,7 @@ mod tests {
             rate: -1000.0,
             set_at: 0.0,
         };
-        assert!(u.step(0.0, 1e-3).is_err());
+        assert!(u.step(0.0, 1e-3, None).is_err());
         assert_eq!(u.lambda_ce, before.lambda_ce);
     }
 }

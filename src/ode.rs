@@ -59,10 +59,11 @@ impl Integrator {
             }
             let last = proposed >= remaining * (1.0 - 1e-12);
             let step = if last { remaining } else { proposed };
+            let t_next = if last { t_end } else { t + step };
             let k1 = dy;
             // A trial point outside the model's domain rejects this internal step, not the
             // interval: only at the smallest step is the failure the model's answer.
-            let (k2, k3, y_new, k4) = match Self::stages(f, t, step, &y, &k1) {
+            let (k2, k3, y_new, k4) = match Self::stages(f, t, step, t_next, &y, &k1) {
                 Ok(stages) => stages,
                 Err(e) if step <= min_step => return Err(e),
                 Err(_) => {
@@ -81,10 +82,10 @@ impl Integrator {
             let factor = if err == 0.0 {
                 5.0
             } else {
-                (0.9 * err.powf(-1.0 / 3.0)).clamp(0.2, 5.0)
+                (0.9 / err.cbrt()).clamp(0.2, 5.0)
             };
             if err <= 1.0 || step <= min_step {
-                t = if last { t_end } else { t + step };
+                t = t_next;
                 y = y_new;
                 f.project(&mut y);
                 dy = if y == y_new { k4 } else { f.eval(t, &y)? };
@@ -107,12 +108,14 @@ impl Integrator {
 }
 
 impl Integrator {
-    /// The three new stages of one Bogacki–Shampine step and the 3rd-order solution.
+    /// The three new stages of one Bogacki–Shampine step from `t` to `t_next` = t + `step`
+    /// (exactly the end of the interval on the last step) and the 3rd-order solution.
     #[allow(clippy::type_complexity)]
     fn stages<const N: usize, F: Rhs<N>>(
         f: &mut F,
         t: f64,
         step: f64,
+        t_next: f64,
         y: &[f64; N],
         k1: &[f64; N],
     ) -> Result<([f64; N], [f64; N], [f64; N], [f64; N]), F::Error> {
@@ -122,7 +125,7 @@ impl Integrator {
         for i in 0..N {
             y_new[i] = y[i] + step * (2.0 / 9.0 * k1[i] + 1.0 / 3.0 * k2[i] + 4.0 / 9.0 * k3[i]);
         }
-        let k4 = f.eval(t + step, &y_new)?;
+        let k4 = f.eval(t_next, &y_new)?;
         Ok((k2, k3, y_new, k4))
     }
 }

@@ -4,7 +4,8 @@ use crate::fmi2::instance::{Model, StepError};
 use crate::fmi2::state;
 use crate::fmi2::variables::ModelInfo;
 use crate::musculotendon::{
-    isometric_equilibrium, Configuration, EquilibriumError, Musculotendon, Parameters,
+    balanced_configuration, isometric_equilibrium, Configuration, EquilibriumError, Musculotendon,
+    Parameters,
 };
 
 pub mod interface {
@@ -20,7 +21,9 @@ pub struct MusculotendonUnit {
     time: f64,
     initialized: bool,
     in_rupture: bool,
-    /// The configuration at `time`, solved once per change of state or input.
+    /// The configuration at `time`, solved once per change of state or input; a step ends
+    /// with it and the next starts from it (its dλ_CE/dt is the first stage). Its λ_SE is
+    /// part of the serialized state, so a restored instance continues bit for bit.
     cache: Option<Configuration>,
 }
 
@@ -114,7 +117,7 @@ impl Model for MusculotendonUnit {
                     vr::PHI_T => c.phi_t,
                     vr::PHI_SE => c.phi_se,
                     vr::PHI_PE => c.phi_pe,
-                    vr::PHI_CE => c.phi_ce,
+                    vr::PHI_CE => c.phi_ce(),
                     vr::V_CE => c.v_ce,
                     vr::EPSILON_T => c.tendon_strain,
                     vr::L_CE => c.lambda_ce * p.optimal_fiber_length,
@@ -210,7 +213,7 @@ impl Model for MusculotendonUnit {
     }
 
     fn do_step(&mut self, t: f64, h: f64) -> Result<Option<String>, StepError> {
-        let report = self.unit.step(t, h).map_err(|e| {
+        let (report, end) = self.unit.step(t, h, self.cache).map_err(|e| {
             StepError::Discard(format!(
                 "l_MT = {:.6} m at t = {:.6} s (extrapolated with dl_MT/dt = {} m/s) is below the shortest admissible {:.6} m",
                 e.length,
@@ -219,10 +222,10 @@ impl Model for MusculotendonUnit {
                 self.params().min_mt_length()
             ))
         })?;
-        self.cache = None;
         self.time = t + h;
         self.unit.input.length = self.unit.input.at(self.time);
         self.unit.input.set_at = self.time;
+        self.cache = Some(end);
         let entered = report.rupture && !self.in_rupture;
         self.in_rupture = report.rupture;
         Ok(entered.then(|| {
@@ -250,6 +253,7 @@ impl Model for MusculotendonUnit {
             u.integrator.step_hint,
             self.tolerance,
             self.time,
+            self.cache.map_or(f64::NAN, |c| c.lambda_se),
         ] {
             w.put_f64(x);
         }
@@ -257,7 +261,7 @@ impl Model for MusculotendonUnit {
     }
 
     fn read_state(&mut self, r: &mut state::Reader) -> Result<(), String> {
-        let mut x = [0.0; 14];
+        let mut x = [0.0; 15];
         for slot in &mut x {
             *slot = r.get_f64()?;
         }
@@ -283,11 +287,22 @@ impl Model for MusculotendonUnit {
         let finite = x
             .iter()
             .enumerate()
-            .all(|(i, v)| v.is_finite() || i == 9 || i == 11);
+            .all(|(i, v)| v.is_finite() || i == 9 || i == 11 || i == 14);
         if !finite || x[..4].iter().any(|&v| v <= 0.0) {
             return Err(
                 "the serialized FMU state holds values no MusculotendonUnit can have".into(),
             );
+        }
+        // The cached configuration, rebuilt from its λ_SE without iteration: the same bits.
+        if x[14].is_finite() {
+            let u = &self.unit;
+            self.cache = Some(balanced_configuration(
+                &u.params,
+                u.lambda_mt(self.time),
+                u.lambda_ce,
+                x[14],
+                u.activation,
+            ));
         }
         Ok(())
     }
