@@ -96,12 +96,15 @@ pub fn solve_series_elastic(lambda_mt: f64, lambda_ce: f64, lambda_t0: f64, gues
             hi = s;
         }
         let newton = s - g / dg;
-        if dg < 0.0 && newton > lo && newton < hi {
+        if dg < 0.0 {
+            // Tested before the bracket: a converged step may round onto or past its end.
             if (newton - s).abs() <= NEWTON_CONVERGED {
-                return newton;
+                return newton.max(lo).min(hi);
             }
-            s = newton;
-            continue;
+            if newton > lo && newton < hi {
+                s = newton;
+                continue;
+            }
         }
         let next = if lo.is_finite() {
             0.5 * (lo + hi)
