@@ -67,6 +67,24 @@ pub struct Kinematics {
     /// dθ2/dθ1 and d²θ2/dθ1²
     pub g1: f64,
     pub g2: f64,
+    /// sin and cos of θ1 and θ2, computed once for everything that needs them.
+    pub s1: f64,
+    pub c1: f64,
+    pub s2: f64,
+    pub c2: f64,
+}
+
+/// θ̈1 = `free` + `per_force` · F: gravity and velocity terms, and the muscle's share per newton.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Acceleration {
+    pub free: f64,
+    pub per_force: f64,
+}
+
+impl Acceleration {
+    pub fn at(&self, force: f64) -> f64 {
+        self.free + self.per_force * force
+    }
 }
 
 /// θ1 at which the knee constraint has no solution, or the ankle would leave the upper half-plane.
@@ -80,20 +98,25 @@ impl Leg {
     pub fn kinematics(&self, theta1: f64) -> Result<Kinematics, OutOfReach> {
         let s = &self.segments;
         let ratio = s.foot_length / s.shank_length;
-        let c2 = -ratio * theta1.cos();
+        let (s1, c1) = theta1.sin_cos();
+        let c2 = -ratio * c1;
         if !(theta1 > 0.0 && theta1 < std::f64::consts::PI) || !(c2.abs() < 1.0 - 1e-9) {
             return Err(OutOfReach { theta1 });
         }
         let theta2 = c2.acos();
-        let (s1, co1) = theta1.sin_cos();
-        let s2 = theta2.sin();
+        // θ2 in (0, π): its sine is the positive root.
+        let s2 = (1.0 - c2 * c2).sqrt();
         let g1 = -ratio * s1 / s2;
-        let g2 = -ratio * (co1 * s2 - s1 * c2 * g1) / (s2 * s2);
+        let g2 = -ratio * (c1 * s2 - s1 * c2 * g1) / (s2 * s2);
         Ok(Kinematics {
             theta1,
             theta2,
             g1,
             g2,
+            s1,
+            c1,
+            s2,
+            c2,
         })
     }
 
@@ -102,8 +125,7 @@ impl Leg {
         let (s, p) = (&self.segments, &self.path);
         let (l1, l2) = (s.foot_length, s.shank_length);
         let (a, b) = (p.shank_fraction * l2, p.foot_factor * l1);
-        let (s1, c1) = k.theta1.sin_cos();
-        let (s2, c2) = k.theta2.sin_cos();
+        let (s1, c1, s2, c2) = (k.s1, k.c1, k.s2, k.c2);
         let (sh, ch) = (k.theta1 - p.angle).sin_cos();
         let x = l1 * c1 + a * c2 - b * ch;
         let y = l1 * s1 + a * s2 - b * sh;
@@ -137,8 +159,7 @@ impl Leg {
     /// (mass, p′, p″) of every translating coordinate: shank centre x and y, knee y.
     fn coordinates(&self, k: &Kinematics) -> [(f64, f64, f64); 3] {
         let s = &self.segments;
-        let (s1, c1) = k.theta1.sin_cos();
-        let (s2, c2) = k.theta2.sin_cos();
+        let (s1, c1, s2, c2) = (k.s1, k.c1, k.s2, k.c2);
         let (g1, g2) = (k.g1, k.g2);
         let along = |len: f64| {
             let xp = -s.foot_length * s1 - len * s2 * g1;
@@ -156,13 +177,14 @@ impl Leg {
         ]
     }
 
-    /// The generalized inertia M(θ1) and the velocity coefficient C(θ1) of Eq. 22.
-    fn inertia(&self, k: &Kinematics) -> (f64, f64) {
+    /// The generalized inertia M(θ1) and the velocity coefficient C(θ1) of Eq. 22, from
+    /// the coordinates of [`Leg::coordinates`].
+    fn inertia(&self, k: &Kinematics, c: &[(f64, f64, f64); 3]) -> (f64, f64) {
         let s = &self.segments;
         let foot = s.foot_inertia + s.foot_mass * s.foot_com * s.foot_com;
         let mut inertia = foot + s.shank_inertia * k.g1 * k.g1;
         let mut coriolis = s.shank_inertia * k.g1 * k.g2;
-        for (m, p, pp) in self.coordinates(k) {
+        for &(m, p, pp) in c {
             inertia += m * p * p;
             coriolis += m * p * pp;
         }
@@ -171,23 +193,29 @@ impl Leg {
 
     /// θ̈1 for θ1, θ̇1 and a muscle force F [N] per leg.
     pub fn acceleration(&self, theta1: f64, omega: f64, force: f64) -> Result<f64, OutOfReach> {
+        Ok(self.acceleration_parts(theta1, omega)?.at(force))
+    }
+
+    /// The equation of motion at θ1, θ̇1, which is affine in the muscle force.
+    pub fn acceleration_parts(&self, theta1: f64, omega: f64) -> Result<Acceleration, OutOfReach> {
         let k = self.kinematics(theta1)?;
         let s = &self.segments;
-        let (inertia, coriolis) = self.inertia(&k);
         let c = self.coordinates(&k);
+        let (inertia, coriolis) = self.inertia(&k, &c);
         let gravity = s.gravity
-            * (s.foot_mass * s.foot_com * theta1.cos()
-                + s.shank_mass * c[1].1
-                + s.knee_mass * c[2].1);
-        Ok((self.muscle_torque(&k, force) - gravity - coriolis * omega * omega) / inertia)
+            * (s.foot_mass * s.foot_com * k.c1 + s.shank_mass * c[1].1 + s.knee_mass * c[2].1);
+        Ok(Acceleration {
+            free: (-gravity - coriolis * omega * omega) / inertia,
+            per_force: self.muscle_torque(&k, 1.0) / inertia,
+        })
     }
 
     /// Kinetic and gravitational energy [J] (gravity from the toe's height).
     pub fn energy(&self, theta1: f64, omega: f64) -> Result<(f64, f64), OutOfReach> {
         let k = self.kinematics(theta1)?;
         let s = &self.segments;
-        let (inertia, _) = self.inertia(&k);
-        let (s1, s2) = (theta1.sin(), k.theta2.sin());
+        let (inertia, _) = self.inertia(&k, &self.coordinates(&k));
+        let (s1, s2) = (k.s1, k.s2);
         let height = s.foot_mass * s.foot_com * s1
             + s.shank_mass * (s.foot_length * s1 + s.shank_com * s2)
             + s.knee_mass * (s.foot_length * s1 + s.shank_length * s2);
@@ -196,7 +224,7 @@ impl Leg {
 
     /// Knee height above the ground [m].
     pub fn knee_height(&self, k: &Kinematics) -> f64 {
-        self.segments.foot_length * k.theta1.sin() + self.segments.shank_length * k.theta2.sin()
+        self.segments.foot_length * k.s1 + self.segments.shank_length * k.s2
     }
 
     /// dy_knee/dθ1, to turn a vertical knee velocity into θ̇1.
@@ -208,7 +236,7 @@ impl Leg {
     pub fn ground_reaction(&self, theta1: f64, omega: f64, alpha: f64) -> Result<f64, OutOfReach> {
         let k = self.kinematics(theta1)?;
         let s = &self.segments;
-        let (s1, c1) = theta1.sin_cos();
+        let (s1, c1) = (k.s1, k.c1);
         let foot_y = s.foot_com * (c1 * alpha - s1 * omega * omega);
         let c = self.coordinates(&k);
         let shank_y = c[1].1 * alpha + c[1].2 * omega * omega;
@@ -222,7 +250,7 @@ impl Leg {
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;
-    use crate::ode::{Integrator, Rhs};
+    use crate::ode::{Integrator, Rhs, DP54};
 
     pub fn thesis_leg(torque_model: TorqueModel) -> Leg {
         Leg {
@@ -322,7 +350,7 @@ pub(crate) mod tests {
         };
         let mut y = [theta, omega];
         let e0 = total(y);
-        let mut integ = Integrator::new(1e-12);
+        let mut integ = Integrator::new(&DP54, 1e-12);
         let mut dy = spring.eval(0.0, &y).unwrap();
         let mut worst: f64 = 0.0;
         for i in 0..2200 {

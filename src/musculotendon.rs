@@ -6,7 +6,7 @@
 //! state is λ_CE; λ_SE follows from the force balance of Eq. 3–4 (φ_T = φ_SE + φ_PE).
 
 use crate::curves::{Curve, ForceLength, ForceVelocity, ParallelElastic, SeriesElastic, Tendon};
-use crate::ode::{Integrator, Rhs};
+use crate::ode::{Integrator, Rhs, BS32};
 
 /// The muscle-specific parameters (thesis Table 2; the drop jump uses F_iso = 7000 N).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -362,12 +362,12 @@ impl Musculotendon {
             },
             lambda_ce: ForceLength::optimal_length(),
             lambda_se: SeriesElastic::ISOMETRIC_LENGTH,
-            integrator: Integrator::new(tolerance),
+            integrator: Integrator::new(&BS32, tolerance),
         }
     }
 
     pub fn set_tolerance(&mut self, tolerance: f64) {
-        self.integrator = Integrator::new(tolerance);
+        self.integrator = Integrator::new(&BS32, tolerance);
     }
 
     pub fn lambda_mt(&self, t: f64) -> f64 {

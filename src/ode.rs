@@ -1,12 +1,15 @@
 //! Error-controlled integration over one communication step.
 //!
-//! Bogacki–Shampine 3(2) with first-same-as-last and an elementary step-size controller.
+//! Embedded explicit Runge–Kutta pairs with first-same-as-last and an elementary step-size
+//! controller: Bogacki–Shampine 3(2), three new stages a step, for the MT unit, whose
+//! right-hand side has kinks (clamps) and whose steps at the thesis' tolerance span a
+//! 1e-4 s communication step; Dormand–Prince 5(4), six new stages a step, for the smooth
+//! leg, where it takes one step where BS3 takes eight.
 //! Why not a crate: the FMUs integrate over one communication interval per call, on a
 //! budget of a few hundred nanoseconds, resuming with the last internal step size and the
 //! last derivative; `ode_solvers` integrates whole trajectories into allocated output
-//! vectors and restarts its step-size search each call. Both models have 1–2 states, are
-//! non-stiff at the thesis' speeds (|∂f/∂y| ≲ 10³ s⁻¹) and have kinks (clamps), where a
-//! low-order method with error control is the better tool.
+//! vectors and restarts its step-size search each call. Both models have 1–2 states and
+//! are non-stiff at the thesis' speeds (|∂f/∂y| ≲ 10³ s⁻¹).
 
 /// The right-hand side: dy/dt at (t, y), or the reason it cannot be evaluated there.
 pub trait Rhs<const N: usize> {
@@ -17,9 +20,100 @@ pub trait Rhs<const N: usize> {
     fn project(&mut self, _y: &mut [f64; N]) {}
 }
 
+/// An embedded pair with first-same-as-last: the last stage is evaluated at the solution.
+#[derive(Debug, PartialEq)]
+pub struct Pair {
+    /// Number of stages, the first and last included.
+    stages: usize,
+    /// c_i: stage i at t + c_i·step.
+    c: [f64; 7],
+    /// a_ij, j < i; row `stages − 1` holds the weights b of the solution.
+    a: [[f64; 7]; 7],
+    /// Weights of the error estimate, b − b̂.
+    e: [f64; 7],
+    /// Order of the embedded (lower-order) solution, which fixes the controller's exponent.
+    lower_order: i32,
+}
+
+/// Bogacki & Shampine (1989), 3(2).
+pub const BS32: Pair = Pair {
+    stages: 4,
+    c: [0.0, 0.5, 0.75, 1.0, 0.0, 0.0, 0.0],
+    a: [
+        [0.0; 7],
+        [0.5, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+        [0.0, 0.75, 0.0, 0.0, 0.0, 0.0, 0.0],
+        [2.0 / 9.0, 1.0 / 3.0, 4.0 / 9.0, 0.0, 0.0, 0.0, 0.0],
+        [0.0; 7],
+        [0.0; 7],
+        [0.0; 7],
+    ],
+    e: [
+        -5.0 / 72.0,
+        1.0 / 12.0,
+        1.0 / 9.0,
+        -1.0 / 8.0,
+        0.0,
+        0.0,
+        0.0,
+    ],
+    lower_order: 2,
+};
+
+/// Dormand & Prince (1980), 5(4).
+pub const DP54: Pair = Pair {
+    stages: 7,
+    c: [0.0, 0.2, 0.3, 0.8, 8.0 / 9.0, 1.0, 1.0],
+    a: [
+        [0.0; 7],
+        [0.2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+        [3.0 / 40.0, 9.0 / 40.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+        [44.0 / 45.0, -56.0 / 15.0, 32.0 / 9.0, 0.0, 0.0, 0.0, 0.0],
+        [
+            19372.0 / 6561.0,
+            -25360.0 / 2187.0,
+            64448.0 / 6561.0,
+            -212.0 / 729.0,
+            0.0,
+            0.0,
+            0.0,
+        ],
+        [
+            9017.0 / 3168.0,
+            -355.0 / 33.0,
+            46732.0 / 5247.0,
+            49.0 / 176.0,
+            -5103.0 / 18656.0,
+            0.0,
+            0.0,
+        ],
+        [
+            35.0 / 384.0,
+            0.0,
+            500.0 / 1113.0,
+            125.0 / 192.0,
+            -2187.0 / 6784.0,
+            11.0 / 84.0,
+            0.0,
+        ],
+    ],
+    e: [
+        71.0 / 57600.0,
+        0.0,
+        -71.0 / 16695.0,
+        71.0 / 1920.0,
+        -17253.0 / 339200.0,
+        22.0 / 525.0,
+        -1.0 / 40.0,
+    ],
+    lower_order: 4,
+};
+
 /// What the integrator keeps between calls.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Integrator {
+    /// The embedded pair, fixed by the model.
+    pub pair: &'static Pair,
     /// Relative and absolute tolerance on every state.
     pub tolerance: f64,
     /// Internal step size to try first, carried from the last accepted step.
@@ -31,8 +125,9 @@ const MIN_STEP_FRACTION: f64 = 1e-9;
 const MAX_STEPS: usize = 100_000;
 
 impl Integrator {
-    pub fn new(tolerance: f64) -> Self {
+    pub fn new(pair: &'static Pair, tolerance: f64) -> Self {
         Integrator {
+            pair,
             tolerance,
             step_hint: f64::INFINITY,
         }
@@ -48,6 +143,8 @@ impl Integrator {
         mut y: [f64; N],
         mut dy: [f64; N],
     ) -> Result<([f64; N], [f64; N]), F::Error> {
+        let pair = self.pair;
+        let exponent = -1.0 / (pair.lower_order + 1) as f64;
         let t_end = t0 + h;
         let mut t = t0;
         let min_step = h * MIN_STEP_FRACTION;
@@ -60,10 +157,9 @@ impl Integrator {
             let last = proposed >= remaining * (1.0 - 1e-12);
             let step = if last { remaining } else { proposed };
             let t_next = if last { t_end } else { t + step };
-            let k1 = dy;
             // A trial point outside the model's domain rejects this internal step, not the
             // interval: only at the smallest step is the failure the model's answer.
-            let (k2, k3, y_new, k4) = match Self::stages(f, t, step, t_next, &y, &k1) {
+            let (k, y_new) = match Self::stages(pair, f, t, step, t_next, &y, &dy) {
                 Ok(stages) => stages,
                 Err(e) if step <= min_step => return Err(e),
                 Err(_) => {
@@ -73,22 +169,26 @@ impl Integrator {
             };
             let mut err: f64 = 0.0;
             for i in 0..N {
-                let e = step
-                    * (-5.0 / 72.0 * k1[i] + 1.0 / 12.0 * k2[i] + 1.0 / 9.0 * k3[i]
-                        - 1.0 / 8.0 * k4[i]);
+                let mut e = 0.0;
+                for (j, kj) in k.iter().enumerate().take(pair.stages) {
+                    e += pair.e[j] * kj[i];
+                }
                 let scale = self.tolerance * (1.0 + y[i].abs().max(y_new[i].abs()));
-                err = err.max((e / scale).abs());
+                err = err.max((step * e / scale).abs());
             }
             let factor = if err == 0.0 {
                 5.0
-            } else {
+            } else if pair.lower_order == 2 {
                 (0.9 / err.cbrt()).clamp(0.2, 5.0)
+            } else {
+                (0.9 * err.powf(exponent)).clamp(0.2, 5.0)
             };
             if err <= 1.0 || step <= min_step {
                 t = t_next;
                 y = y_new;
                 f.project(&mut y);
-                dy = if y == y_new { k4 } else { f.eval(t, &y)? };
+                let k_last = k[pair.stages - 1];
+                dy = if y == y_new { k_last } else { f.eval(t, &y)? };
                 // A last step cut short to land on t_end says nothing against the proposal.
                 proposed = if last {
                     proposed.max(step * factor)
@@ -105,38 +205,42 @@ impl Integrator {
         self.step_hint = proposed;
         Ok((y, dy))
     }
-}
 
-impl Integrator {
-    /// The three new stages of one Bogacki–Shampine step from `t` to `t_next` = t + `step`
-    /// (exactly the end of the interval on the last step) and the 3rd-order solution.
+    /// The stages of one step from `t` to `t_next` = t + `step` (exactly the end of the
+    /// interval on the last step) and the solution, at which the last stage is evaluated.
     #[allow(clippy::type_complexity)]
     fn stages<const N: usize, F: Rhs<N>>(
+        pair: &Pair,
         f: &mut F,
         t: f64,
         step: f64,
         t_next: f64,
         y: &[f64; N],
         k1: &[f64; N],
-    ) -> Result<([f64; N], [f64; N], [f64; N], [f64; N]), F::Error> {
-        let k2 = f.eval(t + 0.5 * step, &axpy(y, 0.5 * step, k1))?;
-        let k3 = f.eval(t + 0.75 * step, &axpy(y, 0.75 * step, &k2))?;
-        let mut y_new = [0.0; N];
-        for i in 0..N {
-            y_new[i] = y[i] + step * (2.0 / 9.0 * k1[i] + 1.0 / 3.0 * k2[i] + 4.0 / 9.0 * k3[i]);
+    ) -> Result<([[f64; N]; 7], [f64; N]), F::Error> {
+        let mut k = [[0.0; N]; 7];
+        k[0] = *k1;
+        let last = pair.stages - 1;
+        let mut y_new = *y;
+        for i in 1..pair.stages {
+            let mut yi = *y;
+            for (n, yin) in yi.iter_mut().enumerate() {
+                let mut sum = 0.0;
+                for (j, kj) in k.iter().enumerate().take(i) {
+                    sum += pair.a[i][j] * kj[n];
+                }
+                *yin += step * sum;
+            }
+            let ti = if i == last {
+                y_new = yi;
+                t_next
+            } else {
+                t + pair.c[i] * step
+            };
+            k[i] = f.eval(ti, &yi)?;
         }
-        let k4 = f.eval(t_next, &y_new)?;
-        Ok((k2, k3, y_new, k4))
+        Ok((k, y_new))
     }
-}
-
-#[inline]
-fn axpy<const N: usize>(y: &[f64; N], a: f64, x: &[f64; N]) -> [f64; N] {
-    let mut out = [0.0; N];
-    for i in 0..N {
-        out[i] = y[i] + a * x[i];
-    }
-    out
 }
 
 #[cfg(test)]
@@ -154,7 +258,50 @@ mod tests {
     #[test]
     fn harmonic_oscillator_stays_within_tolerance_for_any_communication_step() {
         for &(h, tol) in &[(1e-3_f64, 1e-8_f64), (1e-1, 1e-8), (1.0, 1e-10)] {
-            let mut integ = Integrator::new(tol);
+            let mut integ = Integrator::new(&BS32, tol);
+            let (mut y, mut dy) = ([1.0, 0.0], [0.0, -1.0]);
+            let n = (2.0_f64 / h).round() as usize;
+            for k in 0..n {
+                (y, dy) = integ
+                    .advance(&mut Oscillator, k as f64 * h, h, y, dy)
+                    .unwrap();
+            }
+            let t = n as f64 * h;
+            let err = (y[0] - t.cos()).abs().max((y[1] + t.sin()).abs());
+            assert!(err < 200.0 * tol, "h={h} tol={tol}: error {err}");
+        }
+    }
+
+    #[test]
+    fn both_pairs_have_their_order_on_a_fixed_step() {
+        // One step of size h on y' = y from y = 1: the local error is O(h^(p+1)).
+        struct Growth;
+        impl Rhs<1> for Growth {
+            type Error = ();
+            fn eval(&mut self, _t: f64, y: &[f64; 1]) -> Result<[f64; 1], ()> {
+                Ok([y[0]])
+            }
+        }
+        for (pair, order) in [(&BS32, 3), (&DP54, 5)] {
+            let error = |h: f64| {
+                let (k, y) =
+                    Integrator::stages(pair, &mut Growth, 0.0, h, h, &[1.0], &[1.0]).unwrap();
+                assert_eq!(k[pair.stages - 1], y, "first same as last");
+                (y[0] - h.exp()).abs()
+            };
+            let ratio = error(0.1) / error(0.05);
+            let expected = 2f64.powi(order + 1);
+            assert!(
+                (ratio / expected - 1.0).abs() < 0.2,
+                "order {order}: ratio {ratio}"
+            );
+        }
+    }
+
+    #[test]
+    fn dormand_prince_stays_within_tolerance() {
+        for &(h, tol) in &[(1e-3_f64, 1e-8_f64), (1e-1, 1e-8), (1.0, 1e-10)] {
+            let mut integ = Integrator::new(&DP54, tol);
             let (mut y, mut dy) = ([1.0, 0.0], [0.0, -1.0]);
             let n = (2.0_f64 / h).round() as usize;
             for k in 0..n {
@@ -196,7 +343,7 @@ mod tests {
 
     #[test]
     fn a_trial_step_outside_the_domain_is_shortened_not_fatal() {
-        let mut integ = Integrator::new(1e-8);
+        let mut integ = Integrator::new(&BS32, 1e-8);
         let (y, _) = integ
             .advance(&mut Approach, 0.0, 1.0, [0.0], [10.0])
             .unwrap();
@@ -209,7 +356,7 @@ mod tests {
 
     #[test]
     fn a_failing_right_hand_side_is_reported_not_hidden() {
-        let mut integ = Integrator::new(1e-6);
+        let mut integ = Integrator::new(&BS32, 1e-6);
         assert_eq!(
             integ.advance(&mut Failing, 0.0, 1.0, [0.0], [1.0]),
             Err("out of domain")

@@ -42,7 +42,8 @@ pub trait Model: Clone + Send + 'static {
     /// Leaves initialization mode at `time`: the model checks its parameters together and
     /// computes its initial state.
     fn exit_initialization(&mut self, time: f64) -> Result<(), String>;
-    /// The first time derivative of a real input, valid from the current time on.
+    /// The first time derivative of a real input, valid from the current time on. Like
+    /// `set_real`, refuses with the model unchanged.
     fn set_input_derivative(&mut self, vr: u32, value: f64) -> Result<(), String>;
     /// The first time derivative of a real output at the current time.
     fn output_derivative(&mut self, vr: u32) -> Result<f64, String>;
@@ -258,16 +259,33 @@ impl<M: Model> Instance<M> {
                 let v = self.lookup(function, r, kind)?;
                 self.check_settable(function, v)?;
             }
-            let mut candidate = self.model.clone();
-            for (&r, &x) in vr.iter().zip(values) {
-                if let Err(why) = apply(&mut candidate, r, x) {
-                    return Err(self.fail(Status::Error, function, &why));
-                }
-            }
-            self.model = candidate;
-            Ok(())
+            self.apply_all(function, vr, values, &mut apply)
         })();
         r.err().unwrap_or(Status::Ok)
+    }
+
+    /// Applies checked values one by one, all or none. A model refuses a single value
+    /// without changing ([`Model::set_real`]), so only several values need a copy to fall
+    /// back to.
+    fn apply_all<T: Copy>(
+        &mut self,
+        function: &str,
+        vr: &[u32],
+        values: &[T],
+        mut apply: impl FnMut(&mut M, u32, T) -> Result<(), String>,
+    ) -> Result<(), Status> {
+        if let ([r], [x]) = (vr, values) {
+            return apply(&mut self.model, *r, *x)
+                .map_err(|why| self.fail(Status::Error, function, &why));
+        }
+        let mut candidate = self.model.clone();
+        for (&r, &x) in vr.iter().zip(values) {
+            if let Err(why) = apply(&mut candidate, r, x) {
+                return Err(self.fail(Status::Error, function, &why));
+            }
+        }
+        self.model = candidate;
+        Ok(())
     }
 
     fn get_values<T>(
@@ -494,14 +512,7 @@ impl<M: Model> Slave for Instance<M> {
                     ));
                 }
             }
-            let mut candidate = self.model.clone();
-            for (&r, &x) in vr.iter().zip(values) {
-                if let Err(why) = candidate.set_input_derivative(r, x) {
-                    return Err(self.fail(Status::Error, F, &why));
-                }
-            }
-            self.model = candidate;
-            Ok(())
+            self.apply_all(F, vr, values, |m, r, x| m.set_input_derivative(r, x))
         })();
         r.err().unwrap_or(Status::Ok)
     }
@@ -560,10 +571,9 @@ impl<M: Model> Slave for Instance<M> {
             );
             return self.fail(Status::Error, F, &why);
         }
-        let mut candidate = self.model.clone();
-        match candidate.do_step(self.time, h) {
+        // A model is unchanged by a step that fails (the contract of Model::do_step).
+        match self.model.do_step(self.time, h) {
             Ok(warning) => {
-                self.model = candidate;
                 self.time = t + h;
                 self.last_successful_time = self.time;
                 match warning {

@@ -50,7 +50,13 @@ pub struct ModelInfo {
 
 impl ModelInfo {
     pub fn variable(&self, vr: u32, kind: Kind) -> Option<&'static Variable> {
-        self.variables.iter().find(|v| v.vr == vr && v.kind == kind)
+        let matches = |v: &&Variable| v.vr == vr && v.kind == kind;
+        // The tables list value references in order from 0, so the index is the first guess.
+        let variables: &'static [Variable] = self.variables;
+        variables
+            .get(vr as usize)
+            .filter(matches)
+            .or_else(|| variables.iter().find(matches))
     }
     pub fn by_name(&self, name: &str) -> Option<&'static Variable> {
         self.variables.iter().find(|v| v.name == name)

@@ -3,8 +3,10 @@
 use crate::fmi2::instance::{Model, StepError};
 use crate::fmi2::state;
 use crate::fmi2::variables::ModelInfo;
-use crate::foot_shank::{Leg, MusclePath, OutOfReach, Segments, TorqueModel};
-use crate::ode::{Integrator, Rhs};
+use crate::foot_shank::{
+    Acceleration, Kinematics, Leg, MusclePath, OutOfReach, Segments, TorqueModel,
+};
+use crate::ode::{Integrator, Rhs, DP54};
 
 pub mod interface {
     include!(concat!(env!("OUT_DIR"), "/FootShank.rs"));
@@ -21,8 +23,13 @@ pub struct FootShank {
     force_rate: f64,
     theta1: f64,
     omega1: f64,
-    /// θ̈1 at the current time, with the force the last step ended with.
+    /// θ̈1 at the current time, with the force the last step ended with (for GRF).
     alpha1: f64,
+    /// The equation of motion at θ1, θ̇1; with the force now, the next step's first stage.
+    /// Follows from the state and parameters, computed once per state.
+    motion: Option<Acceleration>,
+    /// The geometry at θ1, for output reads; follows from θ1 and the parameters.
+    geometry: Option<Geometry>,
     time: f64,
     integrator: Integrator,
     initialized: bool,
@@ -30,18 +37,30 @@ pub struct FootShank {
     m_thigh_hat: (f64, f64),
 }
 
+/// What output reads need at θ1: the kinematics and l_MT with dl_MT/dθ1.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Geometry {
+    kinematics: Kinematics,
+    l_mt: f64,
+    dl_mt: f64,
+}
+
 struct Motion<'a> {
     leg: &'a Leg,
     force: f64,
     force_rate: f64,
     t0: f64,
+    /// The state and equation of motion of the last evaluation.
+    last: Option<([f64; 2], Acceleration)>,
 }
 
 impl Rhs<2> for Motion<'_> {
     type Error = OutOfReach;
     fn eval(&mut self, t: f64, y: &[f64; 2]) -> Result<[f64; 2], OutOfReach> {
         let f = self.force + self.force_rate * (t - self.t0);
-        Ok([y[1], self.leg.acceleration(y[0], y[1], f)?])
+        let a = self.leg.acceleration_parts(y[0], y[1])?;
+        self.last = Some((*y, a));
+        Ok([y[1], a.at(f)])
     }
 }
 
@@ -86,128 +105,53 @@ impl FootShank {
         Ok((self.theta1_start, -self.v_knee_start / rate))
     }
 
-    /// After initialization θ1 only holds values the geometry accepted (steps that leave it
-    /// are discarded); before, parameters set one by one may be inconsistent for a while.
-    fn kinematics(&self) -> Option<crate::foot_shank::Kinematics> {
-        self.leg.kinematics(self.theta1).ok()
+    /// The geometry at θ1, computed once per state. After initialization θ1 only holds
+    /// values the geometry accepted (steps that leave it are discarded); before, parameters
+    /// set one by one may be inconsistent for a while.
+    fn geometry(&mut self) -> Option<Geometry> {
+        if self.geometry.is_none() {
+            let kinematics = self.leg.kinematics(self.theta1).ok()?;
+            let (l_mt, dl_mt) = self.leg.mt_length(&kinematics);
+            self.geometry = Some(Geometry {
+                kinematics,
+                l_mt,
+                dl_mt,
+            });
+        }
+        self.geometry
+    }
+
+    /// θ̈1 at the current state and force.
+    fn acceleration_now(&mut self) -> Result<f64, OutOfReach> {
+        let a = match self.motion {
+            Some(a) => a,
+            None => self.leg.acceleration_parts(self.theta1, self.omega1)?,
+        };
+        self.motion = Some(a);
+        Ok(a.at(self.force))
+    }
+
+    /// Drops what follows from the state and parameters after either changed.
+    fn invalidate(&mut self) {
+        self.motion = None;
+        self.geometry = None;
     }
 
     fn sync_before_initialization(&mut self) {
         if !self.initialized {
             if let Ok((t, w)) = self.contact_state() {
-                self.theta1 = t;
-                self.omega1 = w;
-                self.alpha1 = self.leg.acceleration(t, w, self.force).unwrap_or(0.0);
+                if (t, w) != (self.theta1, self.omega1) {
+                    self.theta1 = t;
+                    self.omega1 = w;
+                    self.invalidate();
+                }
+                self.alpha1 = self.acceleration_now().unwrap_or(0.0);
             }
         }
     }
-}
 
-impl Model for FootShank {
-    fn info() -> &'static ModelInfo {
-        &interface::INFO
-    }
-
-    fn new() -> Self {
-        let leg = Leg {
-            segments: Segments {
-                foot_mass: start::M_FOOT,
-                foot_com: start::LC_FOOT,
-                foot_length: start::L_FOOT,
-                foot_inertia: start::J_FOOT,
-                shank_mass: start::M_SHANK,
-                shank_com: start::LC_SHANK,
-                shank_length: start::L_SHANK,
-                shank_inertia: start::J_SHANK,
-                knee_mass: start::M_THIGH + start::M_HAT,
-                gravity: start::G,
-            },
-            path: MusclePath {
-                shank_fraction: start::PATH_SHANK_FRACTION,
-                angle: start::PATH_ANGLE,
-                foot_factor: start::PATH_FOOT_FACTOR,
-            },
-            torque_model: TorqueModel::Thesis,
-            legs: start::N_LEGS,
-        };
-        let mut m = FootShank {
-            leg,
-            theta1_start: start::THETA1_START,
-            v_knee_start: start::V_KNEE_START,
-            force: start::F_MT,
-            force_rate: 0.0,
-            theta1: start::THETA1_START,
-            omega1: 0.0,
-            alpha1: 0.0,
-            time: 0.0,
-            integrator: Integrator::new(start::TOLERANCE),
-            initialized: false,
-            m_thigh_hat: (start::M_THIGH, start::M_HAT),
-        };
-        m.sync_before_initialization();
-        m
-    }
-
-    fn get_real(&mut self, r: u32) -> f64 {
-        self.sync_before_initialization();
-        let s = self.leg.segments;
-        let geometric = || -> Option<f64> {
-            let k = self.kinematics()?;
-            let (foot, ankle) = Leg::joint_angles(&k);
-            let (l, dl) = self.leg.mt_length(&k);
-            Some(match r {
-                vr::L_MT => l,
-                vr::V_MT => dl * self.omega1,
-                vr::THETA2 => k.theta2,
-                vr::FOOTANGLE => foot,
-                vr::ANKLEANGLE => ankle,
-                vr::R_MT => Leg::moment_arm(&k),
-                vr::GRF => self
-                    .leg
-                    .ground_reaction(self.theta1, self.omega1, self.alpha1)
-                    .ok()?,
-                _ => self.leg.knee_height(&k),
-            })
-        };
-        match r {
-            vr::TIME => self.time,
-            vr::F_MT => self.force,
-            vr::L_MT
-            | vr::V_MT
-            | vr::THETA2
-            | vr::FOOTANGLE
-            | vr::ANKLEANGLE
-            | vr::R_MT
-            | vr::GRF
-            | vr::KNEEHEIGHT => {
-                // Only while inconsistent parameters are being set in initialization mode.
-                geometric().unwrap_or(0.0)
-            }
-            vr::THETA1 => self.theta1,
-            vr::OMEGA1 => self.omega1,
-            vr::DER_OMEGA1 => self.alpha1,
-            vr::M_FOOT => s.foot_mass,
-            vr::LC_FOOT => s.foot_com,
-            vr::L_FOOT => s.foot_length,
-            vr::J_FOOT => s.foot_inertia,
-            vr::M_SHANK => s.shank_mass,
-            vr::LC_SHANK => s.shank_com,
-            vr::L_SHANK => s.shank_length,
-            vr::J_SHANK => s.shank_inertia,
-            vr::M_THIGH => self.m_thigh_hat.0,
-            vr::M_HAT => self.m_thigh_hat.1,
-            vr::G => s.gravity,
-            vr::PATH_SHANK_FRACTION => self.leg.path.shank_fraction,
-            vr::PATH_ANGLE => self.leg.path.angle,
-            vr::PATH_FOOT_FACTOR => self.leg.path.foot_factor,
-            vr::THETA1_START => self.theta1_start,
-            vr::V_KNEE_START => self.v_knee_start,
-            vr::TOLERANCE => self.integrator.tolerance,
-            _ => unreachable!("value reference {r} is checked by the FMI layer"),
-        }
-    }
-
-    fn set_real(&mut self, r: u32, x: f64) -> Result<(), String> {
+    /// Sets one Real after checking it; on refusal nothing changes.
+    fn apply_real(&mut self, r: u32, x: f64) -> Result<(), String> {
         let s = &mut self.leg.segments;
         match r {
             vr::F_MT => {
@@ -256,9 +200,125 @@ impl Model for FootShank {
                 if !(x > 0.0 && x < 1.0) {
                     return Err(format!("tolerance = {x} must be in (0, 1)"));
                 }
-                self.integrator = Integrator::new(x);
+                self.integrator = Integrator::new(&DP54, x);
             }
             _ => return Err(format!("value reference {r} is not settable")),
+        }
+        Ok(())
+    }
+}
+
+impl Model for FootShank {
+    fn info() -> &'static ModelInfo {
+        &interface::INFO
+    }
+
+    fn new() -> Self {
+        let leg = Leg {
+            segments: Segments {
+                foot_mass: start::M_FOOT,
+                foot_com: start::LC_FOOT,
+                foot_length: start::L_FOOT,
+                foot_inertia: start::J_FOOT,
+                shank_mass: start::M_SHANK,
+                shank_com: start::LC_SHANK,
+                shank_length: start::L_SHANK,
+                shank_inertia: start::J_SHANK,
+                knee_mass: start::M_THIGH + start::M_HAT,
+                gravity: start::G,
+            },
+            path: MusclePath {
+                shank_fraction: start::PATH_SHANK_FRACTION,
+                angle: start::PATH_ANGLE,
+                foot_factor: start::PATH_FOOT_FACTOR,
+            },
+            torque_model: TorqueModel::Thesis,
+            legs: start::N_LEGS,
+        };
+        let mut m = FootShank {
+            leg,
+            theta1_start: start::THETA1_START,
+            v_knee_start: start::V_KNEE_START,
+            force: start::F_MT,
+            force_rate: 0.0,
+            theta1: start::THETA1_START,
+            omega1: 0.0,
+            alpha1: 0.0,
+            motion: None,
+            geometry: None,
+            time: 0.0,
+            integrator: Integrator::new(&DP54, start::TOLERANCE),
+            initialized: false,
+            m_thigh_hat: (start::M_THIGH, start::M_HAT),
+        };
+        m.sync_before_initialization();
+        m
+    }
+
+    fn get_real(&mut self, r: u32) -> f64 {
+        self.sync_before_initialization();
+        let s = self.leg.segments;
+        let mut geometric = || -> Option<f64> {
+            let g = self.geometry()?;
+            let k = g.kinematics;
+            let (foot, ankle) = Leg::joint_angles(&k);
+            Some(match r {
+                vr::L_MT => g.l_mt,
+                vr::V_MT => g.dl_mt * self.omega1,
+                vr::THETA2 => k.theta2,
+                vr::FOOTANGLE => foot,
+                vr::ANKLEANGLE => ankle,
+                vr::R_MT => Leg::moment_arm(&k),
+                vr::GRF => self
+                    .leg
+                    .ground_reaction(self.theta1, self.omega1, self.alpha1)
+                    .ok()?,
+                _ => self.leg.knee_height(&k),
+            })
+        };
+        match r {
+            vr::TIME => self.time,
+            vr::F_MT => self.force,
+            vr::L_MT
+            | vr::V_MT
+            | vr::THETA2
+            | vr::FOOTANGLE
+            | vr::ANKLEANGLE
+            | vr::R_MT
+            | vr::GRF
+            | vr::KNEEHEIGHT => {
+                // Only while inconsistent parameters are being set in initialization mode.
+                geometric().unwrap_or(0.0)
+            }
+            vr::THETA1 => self.theta1,
+            vr::OMEGA1 => self.omega1,
+            vr::DER_OMEGA1 => self.acceleration_now().unwrap_or(0.0),
+            vr::M_FOOT => s.foot_mass,
+            vr::LC_FOOT => s.foot_com,
+            vr::L_FOOT => s.foot_length,
+            vr::J_FOOT => s.foot_inertia,
+            vr::M_SHANK => s.shank_mass,
+            vr::LC_SHANK => s.shank_com,
+            vr::L_SHANK => s.shank_length,
+            vr::J_SHANK => s.shank_inertia,
+            vr::M_THIGH => self.m_thigh_hat.0,
+            vr::M_HAT => self.m_thigh_hat.1,
+            vr::G => s.gravity,
+            vr::PATH_SHANK_FRACTION => self.leg.path.shank_fraction,
+            vr::PATH_ANGLE => self.leg.path.angle,
+            vr::PATH_FOOT_FACTOR => self.leg.path.foot_factor,
+            vr::THETA1_START => self.theta1_start,
+            vr::V_KNEE_START => self.v_knee_start,
+            vr::TOLERANCE => self.integrator.tolerance,
+            _ => unreachable!("value reference {r} is checked by the FMI layer"),
+        }
+    }
+
+    fn set_real(&mut self, r: u32, x: f64) -> Result<(), String> {
+        self.apply_real(r, x)?;
+        // The force enters θ̈1 only through Acceleration::at.
+        if r != vr::F_MT {
+            self.invalidate();
         }
         Ok(())
     }
@@ -295,6 +355,7 @@ impl Model for FootShank {
             }
             _ => return Err(format!("value reference {r} is not an Integer parameter")),
         }
+        self.invalidate();
         Ok(())
     }
 
@@ -302,9 +363,9 @@ impl Model for FootShank {
         let (t, w) = self.contact_state()?;
         self.theta1 = t;
         self.omega1 = w;
+        self.invalidate();
         self.alpha1 = self
-            .leg
-            .acceleration(t, w, self.force)
+            .acceleration_now()
             .map_err(|e| format!("θ1 = {} is out of reach", e.theta1))?;
         self.time = time;
         self.initialized = true;
@@ -323,11 +384,13 @@ impl Model for FootShank {
     }
 
     fn output_derivative(&mut self, r: u32) -> Result<f64, String> {
-        let k = self.kinematics().ok_or("θ1 is outside the geometry")?;
+        let g = self.geometry().ok_or("θ1 is outside the geometry")?;
         match r {
-            vr::L_MT => Ok(self.leg.mt_length(&k).1 * self.omega1),
+            vr::L_MT => Ok(g.dl_mt * self.omega1),
             vr::THETA1 => Ok(self.omega1),
-            vr::OMEGA1 => Ok(self.alpha1),
+            vr::OMEGA1 => self
+                .acceleration_now()
+                .map_err(|e| format!("θ1 = {} is out of reach", e.theta1)),
             _ => Err(format!(
                 "value reference {r}: output derivatives are provided for l_MT, theta1 and omega1"
             )),
@@ -335,15 +398,20 @@ impl Model for FootShank {
     }
 
     fn do_step(&mut self, t: f64, h: f64) -> Result<Option<String>, StepError> {
+        // The first stage with the force now, which the master may have set since the last step.
+        let alpha_now = self
+            .acceleration_now()
+            .map_err(|e| StepError::Error(format!("θ1 = {} is outside the geometry", e.theta1)))?;
         let mut motion = Motion {
             leg: &self.leg,
             force: self.force,
             force_rate: self.force_rate,
             t0: t,
+            last: None,
         };
         let mut integrator = self.integrator;
         let y0 = [self.theta1, self.omega1];
-        let dy0 = [self.omega1, self.alpha1];
+        let dy0 = [self.omega1, alpha_now];
         let reach = |e: OutOfReach| {
             StepError::Discard(format!(
                 "the step from t = {t} s over {h} s would carry θ1 to {} rad, past the reach of the knee constraint (Eq. 21)",
@@ -353,6 +421,8 @@ impl Model for FootShank {
         let (y, dy) = integrator
             .advance(&mut motion, t, h, y0, dy0)
             .map_err(reach)?;
+        self.motion = motion.last.filter(|(at, _)| *at == y).map(|(_, a)| a);
+        self.geometry = None;
         self.theta1 = y[0];
         self.omega1 = y[1];
         self.alpha1 = dy[1];
@@ -440,6 +510,7 @@ impl Model for FootShank {
             self.time,
         ] = x[15..23].try_into().unwrap();
         self.integrator = Integrator {
+            pair: &DP54,
             tolerance: x[23],
             step_hint: x[24],
         };
@@ -449,6 +520,7 @@ impl Model for FootShank {
             TorqueModel::Thesis
         };
         self.initialized = flags & 2 != 0;
+        self.invalidate();
         self.leg
             .kinematics(self.theta1)
             .map_err(|_| "the serialized θ1 is outside the geometry".to_string())?;
