@@ -202,7 +202,7 @@ impl ForceVelocity {
         if angle <= -half_pi {
             return (Self::V_MIN, false);
         }
-        let v = (angle.tan() - Self::B) / Self::C;
+        let v = (angle.tan() - Self::B) * (1.0 / Self::C);
         if v >= Self::V_MAX {
             (Self::V_MAX, true)
         } else {

@@ -350,12 +350,12 @@ pub(crate) mod tests {
         };
         let mut y = [theta, omega];
         let e0 = total(y);
-        let mut integ = Integrator::new(&DP54, 1e-12);
+        let mut integ = Integrator::new(1e-12);
         let mut dy = spring.eval(0.0, &y).unwrap();
         let mut worst: f64 = 0.0;
         for i in 0..2200 {
             (y, dy) = integ
-                .advance(&mut spring, i as f64 * 1e-4, 1e-4, y, dy)
+                .advance(&DP54, &mut spring, i as f64 * 1e-4, 1e-4, y, dy)
                 .unwrap();
             worst = worst.max(((total(y) - e0) / e0).abs());
         }

@@ -69,13 +69,15 @@ const NEWTON_CONVERGED: f64 = 1e-9;
 /// strictly decreasing near its root, which always exists: at λ_SE = λ_MT − λ_CE − λ_T0 the
 /// tendon is slack (φ_T = 1e-5 < 1e-3 ≤ φ_SE), and a short enough λ_SE stretches it to any force.
 pub fn solve_series_elastic(lambda_mt: f64, lambda_ce: f64, lambda_t0: f64, guess: f64) -> f64 {
+    // Multiplications by the reciprocal: divisions are slow and this is the hot loop.
+    let per_t0 = 1.0 / lambda_t0;
     let residual = |s: f64| {
         let (ft, kt) =
-            Tendon.value_and_derivative((lambda_mt - s - lambda_ce - lambda_t0) / lambda_t0);
+            Tendon.value_and_derivative((lambda_mt - s - lambda_ce - lambda_t0) * per_t0);
         let (fse, kse) = SeriesElastic.value_and_derivative(s);
         let m = s + lambda_ce;
         let g = ft - fse - ParallelElastic.value(m);
-        let dg = -kt / lambda_t0 - kse - ParallelElastic.derivative(m);
+        let dg = -kt * per_t0 - kse - ParallelElastic.derivative(m);
         (g, dg)
     };
     let mut hi = lambda_mt - lambda_ce - lambda_t0;
@@ -144,7 +146,8 @@ pub fn balanced_configuration(
     let lambda_t0 = p.tendon_slack();
     let lambda_m = lambda_se + lambda_ce;
     let lambda_t = lambda_mt - lambda_m;
-    let tendon_strain = (lambda_t - lambda_t0) / lambda_t0;
+    let per_t0 = 1.0 / lambda_t0;
+    let tendon_strain = (lambda_t - lambda_t0) * per_t0;
     let (phi_t, dphi_t) = Tendon.value_and_derivative(tendon_strain);
     let (phi_se, k_se) = SeriesElastic.value_and_derivative(lambda_se);
     let phi_pe = ParallelElastic.value(lambda_m);
@@ -165,7 +168,7 @@ pub fn balanced_configuration(
         phi_cel,
         v_ce,
         rupture,
-        k_t: dphi_t / lambda_t0,
+        k_t: dphi_t * per_t0,
         k_se,
         k_pe: ParallelElastic.derivative(lambda_m),
     }
@@ -362,12 +365,12 @@ impl Musculotendon {
             },
             lambda_ce: ForceLength::optimal_length(),
             lambda_se: SeriesElastic::ISOMETRIC_LENGTH,
-            integrator: Integrator::new(&BS32, tolerance),
+            integrator: Integrator::new(tolerance),
         }
     }
 
     pub fn set_tolerance(&mut self, tolerance: f64) {
-        self.integrator = Integrator::new(&BS32, tolerance);
+        self.integrator = Integrator::new(tolerance);
     }
 
     pub fn lambda_mt(&self, t: f64) -> f64 {
@@ -437,7 +440,7 @@ impl Musculotendon {
         };
         let dy0 = [start.lambda_ce_rate(&self.params)];
         let mut integrator = self.integrator;
-        let (y, _) = integrator.advance(&mut dynamics, t, h, y0, dy0)?;
+        let (y, _) = integrator.advance(&BS32, &mut dynamics, t, h, y0, dy0)?;
         let report = StepReport {
             rupture: dynamics.rupture,
         };

@@ -109,11 +109,9 @@ pub const DP54: Pair = Pair {
     lower_order: 4,
 };
 
-/// What the integrator keeps between calls.
+/// What the integrator keeps between calls; the model names its pair on every call.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Integrator {
-    /// The embedded pair, fixed by the model.
-    pub pair: &'static Pair,
     /// Relative and absolute tolerance on every state.
     pub tolerance: f64,
     /// Internal step size to try first, carried from the last accepted step.
@@ -125,25 +123,26 @@ const MIN_STEP_FRACTION: f64 = 1e-9;
 const MAX_STEPS: usize = 100_000;
 
 impl Integrator {
-    pub fn new(pair: &'static Pair, tolerance: f64) -> Self {
+    pub fn new(tolerance: f64) -> Self {
         Integrator {
-            pair,
             tolerance,
             step_hint: f64::INFINITY,
         }
     }
 
-    /// Integrates from `t0` over `h` starting at `y` with derivative `dy0` = f(t0, y).
-    /// Returns the state and its derivative at t0 + h.
+    /// Integrates from `t0` over `h` with `pair`, starting at `y` with derivative `dy0` =
+    /// f(t0, y). Returns the state and its derivative at t0 + h. Inlined, so the pair's
+    /// coefficients are constants in each model's copy.
+    #[inline(always)]
     pub fn advance<const N: usize, F: Rhs<N>>(
         &mut self,
+        pair: &Pair,
         f: &mut F,
         t0: f64,
         h: f64,
         mut y: [f64; N],
         mut dy: [f64; N],
     ) -> Result<([f64; N], [f64; N]), F::Error> {
-        let pair = self.pair;
         let exponent = -1.0 / (pair.lower_order + 1) as f64;
         let t_end = t0 + h;
         let mut t = t0;
@@ -178,8 +177,6 @@ impl Integrator {
             }
             let factor = if err == 0.0 {
                 5.0
-            } else if pair.lower_order == 2 {
-                (0.9 / err.cbrt()).clamp(0.2, 5.0)
             } else {
                 (0.9 * err.powf(exponent)).clamp(0.2, 5.0)
             };
@@ -209,6 +206,7 @@ impl Integrator {
     /// The stages of one step from `t` to `t_next` = t + `step` (exactly the end of the
     /// interval on the last step) and the solution, at which the last stage is evaluated.
     #[allow(clippy::type_complexity)]
+    #[inline(always)]
     fn stages<const N: usize, F: Rhs<N>>(
         pair: &Pair,
         f: &mut F,
@@ -258,12 +256,12 @@ mod tests {
     #[test]
     fn harmonic_oscillator_stays_within_tolerance_for_any_communication_step() {
         for &(h, tol) in &[(1e-3_f64, 1e-8_f64), (1e-1, 1e-8), (1.0, 1e-10)] {
-            let mut integ = Integrator::new(&BS32, tol);
+            let mut integ = Integrator::new(tol);
             let (mut y, mut dy) = ([1.0, 0.0], [0.0, -1.0]);
             let n = (2.0_f64 / h).round() as usize;
             for k in 0..n {
                 (y, dy) = integ
-                    .advance(&mut Oscillator, k as f64 * h, h, y, dy)
+                    .advance(&BS32, &mut Oscillator, k as f64 * h, h, y, dy)
                     .unwrap();
             }
             let t = n as f64 * h;
@@ -301,12 +299,12 @@ mod tests {
     #[test]
     fn dormand_prince_stays_within_tolerance() {
         for &(h, tol) in &[(1e-3_f64, 1e-8_f64), (1e-1, 1e-8), (1.0, 1e-10)] {
-            let mut integ = Integrator::new(&DP54, tol);
+            let mut integ = Integrator::new(tol);
             let (mut y, mut dy) = ([1.0, 0.0], [0.0, -1.0]);
             let n = (2.0_f64 / h).round() as usize;
             for k in 0..n {
                 (y, dy) = integ
-                    .advance(&mut Oscillator, k as f64 * h, h, y, dy)
+                    .advance(&DP54, &mut Oscillator, k as f64 * h, h, y, dy)
                     .unwrap();
             }
             let t = n as f64 * h;
@@ -343,9 +341,9 @@ mod tests {
 
     #[test]
     fn a_trial_step_outside_the_domain_is_shortened_not_fatal() {
-        let mut integ = Integrator::new(&BS32, 1e-8);
+        let mut integ = Integrator::new(1e-8);
         let (y, _) = integ
-            .advance(&mut Approach, 0.0, 1.0, [0.0], [10.0])
+            .advance(&BS32, &mut Approach, 0.0, 1.0, [0.0], [10.0])
             .unwrap();
         assert!(
             (y[0] - (1.0 - (-10.0f64).exp())).abs() < 1e-6,
@@ -356,9 +354,9 @@ mod tests {
 
     #[test]
     fn a_failing_right_hand_side_is_reported_not_hidden() {
-        let mut integ = Integrator::new(&BS32, 1e-6);
+        let mut integ = Integrator::new(1e-6);
         assert_eq!(
-            integ.advance(&mut Failing, 0.0, 1.0, [0.0], [1.0]),
+            integ.advance(&BS32, &mut Failing, 0.0, 1.0, [0.0], [1.0]),
             Err("out of domain")
         );
     }

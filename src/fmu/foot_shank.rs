@@ -200,7 +200,7 @@ impl FootShank {
                 if !(x > 0.0 && x < 1.0) {
                     return Err(format!("tolerance = {x} must be in (0, 1)"));
                 }
-                self.integrator = Integrator::new(&DP54, x);
+                self.integrator = Integrator::new(x);
             }
             _ => return Err(format!("value reference {r} is not settable")),
         }
@@ -247,7 +247,7 @@ impl Model for FootShank {
             motion: None,
             geometry: None,
             time: 0.0,
-            integrator: Integrator::new(&DP54, start::TOLERANCE),
+            integrator: Integrator::new(start::TOLERANCE),
             initialized: false,
             m_thigh_hat: (start::M_THIGH, start::M_HAT),
         };
@@ -419,7 +419,7 @@ impl Model for FootShank {
             ))
         };
         let (y, dy) = integrator
-            .advance(&mut motion, t, h, y0, dy0)
+            .advance(&DP54, &mut motion, t, h, y0, dy0)
             .map_err(reach)?;
         self.motion = motion.last.filter(|(at, _)| *at == y).map(|(_, a)| a);
         self.geometry = None;
@@ -510,7 +510,6 @@ impl Model for FootShank {
             self.time,
         ] = x[15..23].try_into().unwrap();
         self.integrator = Integrator {
-            pair: &DP54,
             tolerance: x[23],
             step_hint: x[24],
         };
