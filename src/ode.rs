@@ -3,8 +3,9 @@
 //! Embedded explicit Runge–Kutta pairs with first-same-as-last and an elementary step-size
 //! controller: Bogacki–Shampine 3(2), three new stages a step, for the MT unit, whose
 //! right-hand side has kinks (clamps) and whose steps at the thesis' tolerance span a
-//! 1e-4 s communication step; Dormand–Prince 5(4), six new stages a step, for the smooth
-//! leg, where it takes one step where BS3 takes eight.
+//! 1e-4 s communication step; for the smooth leg BS3 over the whole interval where that
+//! meets the tolerance (1e-4 s steps), else Dormand–Prince 5(4), six new stages a step,
+//! which at 1e-3 s takes one step where BS3 takes eight.
 //! Why not a crate: the FMUs integrate over one communication interval per call, on a
 //! budget of a few hundred nanoseconds, resuming with the last internal step size and the
 //! last derivative; `ode_solvers` integrates whole trajectories into allocated output
@@ -118,6 +119,20 @@ pub struct Integrator {
     pub step_hint: f64,
 }
 
+/// When [`Integrator::advance_quick_first`] next tries its quick pair.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct QuickTrials {
+    /// Failed trials in a row, up to `MAX_BACKOFF`.
+    pub failures: u32,
+    /// Calls to go without a trial: 2^failures − 1 after a failure.
+    pub wait: u32,
+}
+
+impl QuickTrials {
+    /// The longest wait is 2^6 − 1 = 63 calls.
+    pub const MAX_BACKOFF: u32 = 6;
+}
+
 /// Smallest internal step, relative to the interval, before a step is accepted as it is.
 const MIN_STEP_FRACTION: f64 = 1e-9;
 const MAX_STEPS: usize = 100_000;
@@ -166,15 +181,7 @@ impl Integrator {
                     continue;
                 }
             };
-            let mut err: f64 = 0.0;
-            for i in 0..N {
-                let mut e = 0.0;
-                for (j, kj) in k.iter().enumerate().take(pair.stages) {
-                    e += pair.e[j] * kj[i];
-                }
-                let scale = self.tolerance * (1.0 + y[i].abs().max(y_new[i].abs()));
-                err = err.max((step * e / scale).abs());
-            }
+            let err = self.error(pair, step, &k, &y, &y_new);
             let factor = if err == 0.0 {
                 5.0
             } else {
@@ -201,6 +208,69 @@ impl Integrator {
         }
         self.step_hint = proposed;
         Ok((y, dy))
+    }
+
+    /// The largest error estimate of a step, relative to the tolerance on each state.
+    #[inline(always)]
+    fn error<const N: usize>(
+        &self,
+        pair: &Pair,
+        step: f64,
+        k: &[[f64; N]; 7],
+        y: &[f64; N],
+        y_new: &[f64; N],
+    ) -> f64 {
+        let mut err: f64 = 0.0;
+        for i in 0..N {
+            let mut e = 0.0;
+            for (j, kj) in k.iter().enumerate().take(pair.stages) {
+                e += pair.e[j] * kj[i];
+            }
+            let scale = self.tolerance * (1.0 + y[i].abs().max(y_new[i].abs()));
+            err = err.max((step * e / scale).abs());
+        }
+        err
+    }
+
+    /// Like [`Integrator::advance`] with `pair`, but first tries one step of the cheaper
+    /// `quick` pair over the whole interval: where it meets the tolerance it is the answer
+    /// (BS3's 3 evaluations where DP5 needs 6). A failed trial costs its evaluations, so
+    /// after failures the trials back off exponentially (`trials`). Both pairs control
+    /// their error, so the choice changes cost, not accuracy.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    pub fn advance_quick_first<const N: usize, F: Rhs<N>>(
+        &mut self,
+        trials: &mut QuickTrials,
+        quick: &Pair,
+        pair: &Pair,
+        f: &mut F,
+        t0: f64,
+        h: f64,
+        y: [f64; N],
+        dy: [f64; N],
+    ) -> Result<([f64; N], [f64; N]), F::Error> {
+        if trials.wait > 0 {
+            trials.wait -= 1;
+        } else {
+            let t_end = t0 + h;
+            if let Ok((k, y_new)) = Self::stages(quick, f, t0, h, t_end, &y, &dy) {
+                if self.error(quick, h, &k, &y, &y_new) <= 1.0 {
+                    let mut y1 = y_new;
+                    f.project(&mut y1);
+                    let dy1 = if y1 == y_new {
+                        k[quick.stages - 1]
+                    } else {
+                        f.eval(t_end, &y1)?
+                    };
+                    trials.failures = 0;
+                    return Ok((y1, dy1));
+                }
+            }
+            trials.failures = (trials.failures + 1).min(QuickTrials::MAX_BACKOFF);
+            trials.wait = (1 << trials.failures) - 1;
+        }
+        self.advance(pair, f, t0, h, y, dy)
     }
 
     /// The stages of one step from `t` to `t_next` = t + `step` (exactly the end of the

@@ -6,7 +6,7 @@ use crate::fmi2::variables::ModelInfo;
 use crate::foot_shank::{
     Acceleration, Kinematics, Leg, MusclePath, OutOfReach, Segments, TorqueModel,
 };
-use crate::ode::{Integrator, Rhs, DP54};
+use crate::ode::{Integrator, QuickTrials, Rhs, BS32, DP54};
 
 pub mod interface {
     include!(concat!(env!("OUT_DIR"), "/FootShank.rs"));
@@ -32,6 +32,8 @@ pub struct FootShank {
     geometry: Option<Geometry>,
     time: f64,
     integrator: Integrator,
+    /// When the integrator next tries a single BS3 step over the interval.
+    trials: QuickTrials,
     initialized: bool,
     /// Thigh and HAT masses, kept apart for fmi2GetReal; the leg sees their sum.
     m_thigh_hat: (f64, f64),
@@ -201,6 +203,7 @@ impl FootShank {
                     return Err(format!("tolerance = {x} must be in (0, 1)"));
                 }
                 self.integrator = Integrator::new(x);
+                self.trials = QuickTrials::default();
             }
             _ => return Err(format!("value reference {r} is not settable")),
         }
@@ -248,6 +251,7 @@ impl Model for FootShank {
             geometry: None,
             time: 0.0,
             integrator: Integrator::new(start::TOLERANCE),
+            trials: QuickTrials::default(),
             initialized: false,
             m_thigh_hat: (start::M_THIGH, start::M_HAT),
         };
@@ -410,6 +414,7 @@ impl Model for FootShank {
             last: None,
         };
         let mut integrator = self.integrator;
+        let mut trials = self.trials;
         let y0 = [self.theta1, self.omega1];
         let dy0 = [self.omega1, alpha_now];
         let reach = |e: OutOfReach| {
@@ -419,7 +424,7 @@ impl Model for FootShank {
             ))
         };
         let (y, dy) = integrator
-            .advance(&DP54, &mut motion, t, h, y0, dy0)
+            .advance_quick_first(&mut trials, &BS32, &DP54, &mut motion, t, h, y0, dy0)
             .map_err(reach)?;
         self.motion = motion.last.filter(|(at, _)| *at == y).map(|(_, a)| a);
         self.geometry = None;
@@ -428,6 +433,7 @@ impl Model for FootShank {
         self.alpha1 = dy[1];
         self.force += self.force_rate * h;
         self.integrator = integrator;
+        self.trials = trials;
         self.time = t + h;
         Ok(None)
     }
@@ -464,6 +470,8 @@ impl Model for FootShank {
         ] {
             w.put_f64(x);
         }
+        w.put_i32(self.trials.failures as i32);
+        w.put_i32(self.trials.wait as i32);
         w.put_u8(
             matches!(self.leg.torque_model, TorqueModel::VirtualWork) as u8
                 | (self.initialized as u8) << 1,
@@ -475,10 +483,18 @@ impl Model for FootShank {
         for slot in &mut x {
             *slot = r.get_f64()?;
         }
+        let (failures, wait) = (r.get_i32()?, r.get_i32()?);
         let flags = r.get_u8()?;
         if x.iter().enumerate().any(|(i, v)| !v.is_finite() && i != 24) {
             return Err("the serialized FMU state holds non-finite values".into());
         }
+        if !(0..=QuickTrials::MAX_BACKOFF as i32).contains(&failures) || wait < 0 {
+            return Err("the serialized FMU state holds an impossible integrator schedule".into());
+        }
+        self.trials = QuickTrials {
+            failures: failures as u32,
+            wait: wait as u32,
+        };
         let s = &mut self.leg.segments;
         [
             s.foot_mass,
