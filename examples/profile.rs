@@ -1,5 +1,6 @@
 //! The benchmarks' workloads once each, for instruction counts:
-//! `valgrind --tool=callgrind target/release/examples/profile mt|jump4|jump3`.
+//! `valgrind --tool=callgrind target/release/examples/profile mt|jump4|jump3`, or
+//! `perf record target/release/examples/profile jump4 500` for where the cycles go.
 
 use dropjump_fmu::fmi2::ffi::*;
 use dropjump_fmu::fmu::{foot_shank, musculotendon_unit};
@@ -96,10 +97,16 @@ fn drop_jump(steps: usize, h: f64) -> f64 {
 }
 
 fn main() {
-    match std::env::args().nth(1).as_deref() {
-        Some("mt") => muscle_steps(10_000),
-        Some("jump4") => println!("{}", black_box(drop_jump(2200, 1e-4)).to_degrees()),
-        Some("jump3") => println!("{}", black_box(drop_jump(220, 1e-3)).to_degrees()),
-        _ => eprintln!("usage: profile mt|jump4|jump3"),
+    // A second argument repeats the workload, for sampling profilers.
+    let repeat: usize = std::env::args()
+        .nth(2)
+        .map_or(1, |n| n.parse().expect("repeat count"));
+    for _ in 0..repeat {
+        match std::env::args().nth(1).as_deref() {
+            Some("mt") => muscle_steps(10_000),
+            Some("jump4") => println!("{}", black_box(drop_jump(2200, 1e-4)).to_degrees()),
+            Some("jump3") => println!("{}", black_box(drop_jump(220, 1e-3)).to_degrees()),
+            _ => eprintln!("usage: profile mt|jump4|jump3 [repeat]"),
+        }
     }
 }

@@ -93,7 +93,23 @@ impl SeriesElastic {
     /// Value and derivative in one evaluation of the exponential (the hot path).
     #[inline]
     pub fn value_and_derivative(&self, x: f64) -> (f64, f64) {
-        let e = (Self::RATE * (x - Self::ISOMETRIC_LENGTH)).exp() * (1.0 - Self::OFFSET);
+        self.from_exponential(Self::exponential_part(x))
+    }
+    /// Q1·e^{100 λ}, the exponential part of Eq. 9.
+    #[inline]
+    pub fn exponential_part(x: f64) -> f64 {
+        (Self::RATE * (x - Self::ISOMETRIC_LENGTH)).exp() * (1.0 - Self::OFFSET)
+    }
+    /// The exponential part at x + dx from the one at x, for |dx| ≲ 1e-9: its Taylor series
+    /// to second order in 100·dx, exact to rounding, without another exponential.
+    #[inline]
+    pub fn shift_exponential_part(e: f64, dx: f64) -> f64 {
+        let u = Self::RATE * dx;
+        e + e * (u + 0.5 * u * u)
+    }
+    /// Value and derivative from the exponential part `e` at the length.
+    #[inline]
+    pub fn from_exponential(&self, e: f64) -> (f64, f64) {
         let v = Self::OFFSET + e;
         if v > Self::FLOOR {
             (v, Self::RATE * e)
@@ -352,6 +368,16 @@ mod tests {
         );
         assert!(close(se.length_at(1.0), 0.284546, 1e-12));
         check_derivative(&se, &[0.265, 0.28, 0.29], 1e-6);
+        for (x, dx) in [(0.27, 1e-9), (0.29, -1e-9), (0.3, 3e-10)] {
+            let shifted =
+                SeriesElastic::shift_exponential_part(SeriesElastic::exponential_part(x), dx);
+            let direct = SeriesElastic::exponential_part(x + dx);
+            // The direct one rounds x + dx, which the rate 100 turns into ~1e-14 relative.
+            assert!(
+                ((shifted - direct) / direct).abs() < 2e-14,
+                "x={x}: {shifted} vs {direct}"
+            );
+        }
         check_integral(
             &se,
             SeriesElastic::slack_length(),

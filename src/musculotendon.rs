@@ -40,6 +40,8 @@ pub struct Configuration {
     pub lambda_mt: f64,
     pub lambda_ce: f64,
     pub lambda_se: f64,
+    /// The SE's exponential part at λ_SE, carried from the force-balance solve.
+    pub se_exponential: f64,
     pub lambda_m: f64,
     pub lambda_t: f64,
     /// ε_T, Eq. 15
@@ -58,6 +60,10 @@ pub struct Configuration {
     pub k_t: f64,
     pub k_se: f64,
     pub k_pe: f64,
+    /// ∂λ_SE/∂λ_MT = k_T / (k_T + k_SE + k_PE) and ∂λ_SE/∂λ_CE = −(k_T + k_PE) / (k_T + k_SE
+    /// + k_PE), from the implicit force balance; 0 where the unit is slack throughout.
+    pub se_per_mt: f64,
+    pub se_per_ce: f64,
 }
 
 /// A Newton correction this small ends the force-balance solve: with |g″/2g′| ≲ 50 (the SE's
@@ -68,17 +74,24 @@ const NEWTON_CONVERGED: f64 = 1e-9;
 /// by Newton's method inside a bracket that shrinks with every iterate. The residual is
 /// strictly decreasing near its root, which always exists: at λ_SE = λ_MT − λ_CE − λ_T0 the
 /// tendon is slack (φ_T = 1e-5 < 1e-3 ≤ φ_SE), and a short enough λ_SE stretches it to any force.
-pub fn solve_series_elastic(lambda_mt: f64, lambda_ce: f64, lambda_t0: f64, guess: f64) -> f64 {
+/// Returns λ_SE and the SE's exponential part there, which the configuration needs.
+pub fn solve_series_elastic(
+    lambda_mt: f64,
+    lambda_ce: f64,
+    lambda_t0: f64,
+    guess: f64,
+) -> (f64, f64) {
     // Multiplications by the reciprocal: divisions are slow and this is the hot loop.
     let per_t0 = 1.0 / lambda_t0;
     let residual = |s: f64| {
         let (ft, kt) =
             Tendon.value_and_derivative((lambda_mt - s - lambda_ce - lambda_t0) * per_t0);
-        let (fse, kse) = SeriesElastic.value_and_derivative(s);
+        let e = SeriesElastic::exponential_part(s);
+        let (fse, kse) = SeriesElastic.from_exponential(e);
         let m = s + lambda_ce;
         let g = ft - fse - ParallelElastic.value(m);
         let dg = -kt * per_t0 - kse - ParallelElastic.derivative(m);
-        (g, dg)
+        (g, dg, e)
     };
     let mut hi = lambda_mt - lambda_ce - lambda_t0;
     let mut lo = f64::NEG_INFINITY;
@@ -88,9 +101,9 @@ pub fn solve_series_elastic(lambda_mt: f64, lambda_ce: f64, lambda_t0: f64, gues
         hi - 0.05
     };
     for _ in 0..200 {
-        let (g, dg) = residual(s);
+        let (g, dg, e) = residual(s);
         if g == 0.0 {
-            return s;
+            return (s, e);
         }
         if g > 0.0 {
             lo = s;
@@ -101,7 +114,8 @@ pub fn solve_series_elastic(lambda_mt: f64, lambda_ce: f64, lambda_t0: f64, gues
         if dg < 0.0 {
             // Tested before the bracket: a converged step may round onto or past its end.
             if (newton - s).abs() <= NEWTON_CONVERGED {
-                return newton.max(lo).min(hi);
+                let root = newton.max(lo).min(hi);
+                return (root, SeriesElastic::shift_exponential_part(e, root - s));
             }
             if newton > lo && newton < hi {
                 s = newton;
@@ -115,11 +129,11 @@ pub fn solve_series_elastic(lambda_mt: f64, lambda_ce: f64, lambda_t0: f64, gues
             s - 2.0 * (hi - s).max(0.01)
         };
         if (next - s).abs() <= 1e-14 * (1.0 + s.abs()) {
-            return next;
+            return (next, SeriesElastic::exponential_part(next));
         }
         s = next;
     }
-    s
+    (s, SeriesElastic::exponential_part(s))
 }
 
 /// The configuration at (λ_MT, λ_CE, activation); `guess` warm-starts the λ_SE solve.
@@ -130,17 +144,27 @@ pub fn configuration(
     activation: f64,
     guess: f64,
 ) -> Configuration {
-    let lambda_se = solve_series_elastic(lambda_mt, lambda_ce, p.tendon_slack(), guess);
-    balanced_configuration(p, lambda_mt, lambda_ce, lambda_se, activation)
+    let (lambda_se, se_exponential) =
+        solve_series_elastic(lambda_mt, lambda_ce, p.tendon_slack(), guess);
+    balanced_configuration(
+        p,
+        lambda_mt,
+        lambda_ce,
+        lambda_se,
+        se_exponential,
+        activation,
+    )
 }
 
 /// The configuration at (λ_MT, λ_CE, activation) for `lambda_se`, the solution of the force
-/// balance there (not checked): everything else follows without iteration.
+/// balance there (not checked), and `se_exponential`, the SE's exponential part at it
+/// ([`SeriesElastic::exponential_part`]): everything else follows without iteration.
 pub fn balanced_configuration(
     p: &Parameters,
     lambda_mt: f64,
     lambda_ce: f64,
     lambda_se: f64,
+    se_exponential: f64,
     activation: f64,
 ) -> Configuration {
     let lambda_t0 = p.tendon_slack();
@@ -149,15 +173,25 @@ pub fn balanced_configuration(
     let per_t0 = 1.0 / lambda_t0;
     let tendon_strain = (lambda_t - lambda_t0) * per_t0;
     let (phi_t, dphi_t) = Tendon.value_and_derivative(tendon_strain);
-    let (phi_se, k_se) = SeriesElastic.value_and_derivative(lambda_se);
+    let (phi_se, k_se) = SeriesElastic.from_exponential(se_exponential);
     let phi_pe = ParallelElastic.value(lambda_m);
     let phi_cel = ForceLength.value(lambda_ce);
-    // Eq. 18: the force–velocity factor the CE must supply to carry the SE force.
-    let (v_ce, rupture) = ForceVelocity.inverse(phi_se / (activation * phi_cel));
+    // Eq. 18: the force–velocity factor the CE must supply to carry the SE force. The
+    // reciprocal needs only λ_CE, so it is ready before φ_SE: no division after the solve.
+    let per_isometric = 1.0 / (activation * phi_cel);
+    let (v_ce, rupture) = ForceVelocity.inverse(phi_se * per_isometric);
+    let (k_t, k_pe) = (dphi_t * per_t0, ParallelElastic.derivative(lambda_m));
+    let stiffness = k_t + k_se + k_pe;
+    let per_stiffness = if stiffness > 0.0 {
+        1.0 / stiffness
+    } else {
+        0.0
+    };
     Configuration {
         lambda_mt,
         lambda_ce,
         lambda_se,
+        se_exponential,
         lambda_m,
         lambda_t,
         tendon_strain,
@@ -168,9 +202,11 @@ pub fn balanced_configuration(
         phi_cel,
         v_ce,
         rupture,
-        k_t: dphi_t * per_t0,
+        k_t,
         k_se,
-        k_pe: ParallelElastic.derivative(lambda_m),
+        k_pe,
+        se_per_mt: k_t * per_stiffness,
+        se_per_ce: -(k_t + k_pe) * per_stiffness,
     }
 }
 
@@ -183,12 +219,8 @@ impl Configuration {
     /// λ_SE at a nearby (λ_MT, λ_CE) to first order, from the implicit force balance:
     /// the warm start of the next solve.
     pub fn predict_series_elastic(&self, lambda_mt: f64, lambda_ce: f64) -> f64 {
-        let stiffness = self.k_t + self.k_se + self.k_pe;
-        if !(stiffness > 0.0) {
-            return self.lambda_se;
-        }
         let (dmt, dce) = (lambda_mt - self.lambda_mt, lambda_ce - self.lambda_ce);
-        self.lambda_se + (self.k_t * dmt - (self.k_t + self.k_pe) * dce) / stiffness
+        self.lambda_se + self.se_per_mt * dmt + self.se_per_ce * dce
     }
 
     /// dλ_CE/dt (Eq. 17), zero while the CE is held at λ_CEmin and would shorten further.
@@ -203,12 +235,7 @@ impl Configuration {
     /// dφ_T/dt, exact from the implicit force balance g(λ_SE; λ_MT, λ_CE) = 0:
     /// dλ_SE/dt = (k_T λ̇_MT − (k_T + k_PE) λ̇_CE) / (k_T + k_SE + k_PE).
     pub fn tendon_force_rate(&self, lambda_mt_rate: f64, lambda_ce_rate: f64) -> f64 {
-        let stiffness = self.k_t + self.k_se + self.k_pe;
-        if stiffness <= 0.0 {
-            return 0.0;
-        }
-        let se_rate =
-            (self.k_t * lambda_mt_rate - (self.k_t + self.k_pe) * lambda_ce_rate) / stiffness;
+        let se_rate = self.se_per_mt * lambda_mt_rate + self.se_per_ce * lambda_ce_rate;
         self.k_t * (lambda_mt_rate - se_rate - lambda_ce_rate)
     }
 
@@ -244,7 +271,7 @@ pub fn isometric_equilibrium(
     // Each solve starts from the last one's λ_SE, a few Newton steps away.
     let mut guess = f64::NAN;
     let mut imbalance = |lce: f64| {
-        let s = solve_series_elastic(lambda_mt, lce, lambda_t0, guess);
+        let (s, _) = solve_series_elastic(lambda_mt, lce, lambda_t0, guess);
         guess = s;
         SeriesElastic.value(s) - activation * ForceLength.value(lce)
     };
@@ -281,7 +308,7 @@ pub fn isometric_equilibrium(
         a = b;
         fa = fb;
     }
-    let s = solve_series_elastic(lambda_mt, upper, lambda_t0, f64::NAN);
+    let (s, _) = solve_series_elastic(lambda_mt, upper, lambda_t0, f64::NAN);
     Err(EquilibriumError::TooLong {
         force: SeriesElastic.value(s),
     })

@@ -159,6 +159,10 @@ impl Integrator {
         mut dy: [f64; N],
     ) -> Result<([f64; N], [f64; N]), F::Error> {
         let exponent = -1.0 / (pair.lower_order + 1) as f64;
+        let (smallest, largest) = (
+            (0.9f64 / 5.0).powi(pair.lower_order + 1),
+            (0.9f64 / 0.2).powi(pair.lower_order + 1),
+        );
         let t_end = t0 + h;
         let mut t = t0;
         let min_step = h * MIN_STEP_FRACTION;
@@ -182,10 +186,13 @@ impl Integrator {
                 }
             };
             let err = self.error(pair, step, &k, &y, &y_new);
-            let factor = if err == 0.0 {
+            // 0.9 err^(−1/(q+1)) clamped to [0.2, 5]; the clamps tested first spare the powf.
+            let factor = if err <= smallest {
                 5.0
+            } else if err >= largest {
+                0.2
             } else {
-                (0.9 * err.powf(exponent)).clamp(0.2, 5.0)
+                0.9 * err.powf(exponent)
             };
             if err <= 1.0 || step <= min_step {
                 t = t_next;

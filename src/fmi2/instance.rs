@@ -163,6 +163,9 @@ impl<M: Model> Instance<M> {
         &self.model
     }
 
+    /// Logs a refusal or failure; off the hot path of every call, which only checks.
+    #[cold]
+    #[inline(never)]
     fn fail(&mut self, status: Status, function: &str, message: &str) -> Status {
         self.logger.log(
             status,
@@ -177,6 +180,7 @@ impl<M: Model> Instance<M> {
     }
 
     /// Refuses a call outside the phases the standard allows it in.
+    #[inline]
     fn allow(&mut self, function: &str, phases: &[Phase]) -> Result<(), Status> {
         if phases.contains(&self.phase) {
             Ok(())
@@ -189,6 +193,7 @@ impl<M: Model> Instance<M> {
         }
     }
 
+    #[inline]
     fn lookup(&mut self, function: &str, vr: u32, kind: Kind) -> Result<&'static Variable, Status> {
         M::info().variable(vr, kind).ok_or_else(|| {
             self.fail(
@@ -199,6 +204,7 @@ impl<M: Model> Instance<M> {
         })
     }
 
+    #[inline]
     fn check_lengths(&mut self, function: &str, a: usize, b: usize) -> Result<(), Status> {
         if a == b {
             Ok(())
@@ -211,6 +217,7 @@ impl<M: Model> Instance<M> {
         }
     }
 
+    #[inline]
     fn check_settable(&mut self, function: &str, v: &Variable) -> Result<(), Status> {
         if v.settable_in(self.phase) {
             Ok(())
@@ -310,6 +317,7 @@ impl<M: Model> Instance<M> {
         r.err().unwrap_or(Status::Ok)
     }
 
+    #[inline]
     fn check_order(&mut self, function: &str, order: &[i32]) -> Result<(), Status> {
         match order.iter().find(|&&o| o != 1) {
             Some(o) => Err(self.fail(

@@ -23,7 +23,8 @@ pub struct MusculotendonUnit {
     in_rupture: bool,
     /// The configuration at `time`, solved once per change of state or input; a step ends
     /// with it and the next starts from it (its dλ_CE/dt is the first stage). Its λ_SE is
-    /// part of the serialized state, so a restored instance continues bit for bit.
+    /// part of the serialized state (with the SE's exponential part), so a restored instance
+    /// continues bit for bit.
     cache: Option<Configuration>,
 }
 
@@ -254,6 +255,7 @@ impl Model for MusculotendonUnit {
             self.tolerance,
             self.time,
             self.cache.map_or(f64::NAN, |c| c.lambda_se),
+            self.cache.map_or(f64::NAN, |c| c.se_exponential),
         ] {
             w.put_f64(x);
         }
@@ -261,7 +263,7 @@ impl Model for MusculotendonUnit {
     }
 
     fn read_state(&mut self, r: &mut state::Reader) -> Result<(), String> {
-        let mut x = [0.0; 15];
+        let mut x = [0.0; 16];
         for slot in &mut x {
             *slot = r.get_f64()?;
         }
@@ -287,20 +289,21 @@ impl Model for MusculotendonUnit {
         let finite = x
             .iter()
             .enumerate()
-            .all(|(i, v)| v.is_finite() || i == 9 || i == 11 || i == 14);
+            .all(|(i, v)| v.is_finite() || i == 9 || i == 11 || i >= 14);
         if !finite || x[..4].iter().any(|&v| v <= 0.0) {
             return Err(
                 "the serialized FMU state holds values no MusculotendonUnit can have".into(),
             );
         }
         // The cached configuration, rebuilt from its λ_SE without iteration: the same bits.
-        if x[14].is_finite() {
+        if x[14].is_finite() && x[15].is_finite() {
             let u = &self.unit;
             self.cache = Some(balanced_configuration(
                 &u.params,
                 u.lambda_mt(self.time),
                 u.lambda_ce,
                 x[14],
+                x[15],
                 u.activation,
             ));
         }
