@@ -131,7 +131,8 @@ impl Leg {
         let y = l1 * s1 + a * s2 - b * sh;
         let dx = -l1 * s1 - a * s2 * k.g1 + b * sh;
         let dy = l1 * c1 + a * c2 * k.g1 - b * ch;
-        let l = x.hypot(y);
+        // No overflow or underflow to guard against at leg sizes: sqrt, not the slower hypot.
+        let l = (x * x + y * y).sqrt();
         (l, (x * dx + y * dy) / l)
     }
 
@@ -198,16 +199,21 @@ impl Leg {
 
     /// The equation of motion at θ1, θ̇1, which is affine in the muscle force.
     pub fn acceleration_parts(&self, theta1: f64, omega: f64) -> Result<Acceleration, OutOfReach> {
-        let k = self.kinematics(theta1)?;
+        Ok(self.acceleration_parts_at(&self.kinematics(theta1)?, omega))
+    }
+
+    /// [`Leg::acceleration_parts`] for kinematics already at hand.
+    pub fn acceleration_parts_at(&self, k: &Kinematics, omega: f64) -> Acceleration {
         let s = &self.segments;
-        let c = self.coordinates(&k);
-        let (inertia, coriolis) = self.inertia(&k, &c);
+        let c = self.coordinates(k);
+        let (inertia, coriolis) = self.inertia(k, &c);
         let gravity = s.gravity
             * (s.foot_mass * s.foot_com * k.c1 + s.shank_mass * c[1].1 + s.knee_mass * c[2].1);
-        Ok(Acceleration {
-            free: (-gravity - coriolis * omega * omega) / inertia,
-            per_force: self.muscle_torque(&k, 1.0) / inertia,
-        })
+        let per_inertia = 1.0 / inertia;
+        Acceleration {
+            free: (-gravity - coriolis * omega * omega) * per_inertia,
+            per_force: self.muscle_torque(k, 1.0) * per_inertia,
+        }
     }
 
     /// Kinetic and gravitational energy [J] (gravity from the toe's height).

@@ -47,21 +47,33 @@ struct Geometry {
     dl_mt: f64,
 }
 
+impl Geometry {
+    fn new(leg: &Leg, kinematics: Kinematics) -> Self {
+        let (l_mt, dl_mt) = leg.mt_length(&kinematics);
+        Geometry {
+            kinematics,
+            l_mt,
+            dl_mt,
+        }
+    }
+}
+
 struct Motion<'a> {
     leg: &'a Leg,
     force: f64,
     force_rate: f64,
     t0: f64,
-    /// The state and equation of motion of the last evaluation.
-    last: Option<([f64; 2], Acceleration)>,
+    /// The state, kinematics and equation of motion of the last evaluation.
+    last: Option<([f64; 2], Kinematics, Acceleration)>,
 }
 
 impl Rhs<2> for Motion<'_> {
     type Error = OutOfReach;
     fn eval(&mut self, t: f64, y: &[f64; 2]) -> Result<[f64; 2], OutOfReach> {
         let f = self.force + self.force_rate * (t - self.t0);
-        let a = self.leg.acceleration_parts(y[0], y[1])?;
-        self.last = Some((*y, a));
+        let k = self.leg.kinematics(y[0])?;
+        let a = self.leg.acceleration_parts_at(&k, y[1]);
+        self.last = Some((*y, k, a));
         Ok([y[1], a.at(f)])
     }
 }
@@ -113,12 +125,7 @@ impl FootShank {
     fn geometry(&mut self) -> Option<Geometry> {
         if self.geometry.is_none() {
             let kinematics = self.leg.kinematics(self.theta1).ok()?;
-            let (l_mt, dl_mt) = self.leg.mt_length(&kinematics);
-            self.geometry = Some(Geometry {
-                kinematics,
-                l_mt,
-                dl_mt,
-            });
+            self.geometry = Some(Geometry::new(&self.leg, kinematics));
         }
         self.geometry
     }
@@ -426,8 +433,10 @@ impl Model for FootShank {
         let (y, dy) = integrator
             .advance_quick_first(&mut trials, &BS32, &DP54, &mut motion, t, h, y0, dy0)
             .map_err(reach)?;
-        self.motion = motion.last.filter(|(at, _)| *at == y).map(|(_, a)| a);
-        self.geometry = None;
+        // The last evaluation was at the end of the step unless that step was rejected.
+        let end = motion.last.filter(|(at, _, _)| *at == y);
+        self.motion = end.map(|(_, _, a)| a);
+        self.geometry = end.map(|(_, k, _)| Geometry::new(&self.leg, k));
         self.theta1 = y[0];
         self.omega1 = y[1];
         self.alpha1 = dy[1];

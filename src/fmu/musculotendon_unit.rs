@@ -183,10 +183,15 @@ impl Model for MusculotendonUnit {
                 "the derivative {x} of value reference {r} is not finite"
             ));
         }
-        self.cache = None;
         match r {
             vr::L_MT => {
-                self.unit.input.length = self.unit.input.at(self.time);
+                // The configuration now depends on l_MT now, not on its rate: the cache stays
+                // unless re-anchoring the input moved the length (it does not: set_at = time).
+                let length = self.unit.input.at(self.time);
+                if length != self.unit.input.length {
+                    self.cache = None;
+                }
+                self.unit.input.length = length;
                 self.unit.input.set_at = self.time;
                 self.unit.input.rate = x;
                 Ok(())
