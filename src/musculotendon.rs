@@ -6,7 +6,7 @@
 //! state is λ_CE; λ_SE follows from the force balance of Eq. 3–4 (φ_T = φ_SE + φ_PE).
 
 use crate::curves::{Curve, ForceLength, ForceVelocity, ParallelElastic, SeriesElastic, Tendon};
-use crate::ode::{Integrator, Rhs, BS32};
+use crate::ode::{Integrator, QuickTrials, Rhs, BS32, HE21};
 
 /// The muscle-specific parameters (thesis Table 2; the drop jump uses F_iso = 7000 N).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -338,6 +338,8 @@ pub struct Musculotendon {
     /// Last solved λ_SE, the warm start of the next force balance.
     pub(crate) lambda_se: f64,
     pub(crate) integrator: Integrator,
+    /// When the integrator next tries a single Heun step over the interval.
+    pub(crate) trials: QuickTrials,
 }
 
 /// The shortest MT length an input may reach inside a step [m].
@@ -393,11 +395,13 @@ impl Musculotendon {
             lambda_ce: ForceLength::optimal_length(),
             lambda_se: SeriesElastic::ISOMETRIC_LENGTH,
             integrator: Integrator::new(tolerance),
+            trials: QuickTrials::default(),
         }
     }
 
     pub fn set_tolerance(&mut self, tolerance: f64) {
         self.integrator = Integrator::new(tolerance);
+        self.trials = QuickTrials::default();
     }
 
     pub fn lambda_mt(&self, t: f64) -> f64 {
@@ -467,7 +471,17 @@ impl Musculotendon {
         };
         let dy0 = [start.lambda_ce_rate(&self.params)];
         let mut integrator = self.integrator;
-        let (y, _) = integrator.advance(&BS32, &mut dynamics, t, h, y0, dy0)?;
+        let mut trials = self.trials;
+        let (y, _) = integrator.advance_quick_first(
+            &mut trials,
+            &HE21,
+            &BS32,
+            &mut dynamics,
+            t,
+            h,
+            y0,
+            dy0,
+        )?;
         let report = StepReport {
             rupture: dynamics.rupture,
         };
@@ -484,6 +498,7 @@ impl Musculotendon {
         self.lambda_ce = y[0];
         self.lambda_se = end.lambda_se;
         self.integrator = integrator;
+        self.trials = trials;
         Ok((report, end))
     }
 }

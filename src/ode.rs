@@ -5,7 +5,8 @@
 //! right-hand side has kinks (clamps) and whose steps at the thesis' tolerance span a
 //! 1e-4 s communication step; for the smooth leg BS3 over the whole interval where that
 //! meets the tolerance (1e-4 s steps), else Dormand–Prince 5(4), six new stages a step,
-//! which at 1e-3 s takes one step where BS3 takes eight.
+//! which at 1e-3 s takes one step where BS3 takes eight. Where the input is slow, the MT unit
+//! takes one Heun step (two evaluations) if that meets the tolerance.
 //! Why not a crate: the FMUs integrate over one communication interval per call, on a
 //! budget of a few hundred nanoseconds, resuming with the last internal step size and the
 //! last derivative; `ode_solvers` integrates whole trajectories into allocated output
@@ -35,6 +36,24 @@ pub struct Pair {
     /// Order of the embedded (lower-order) solution, which fixes the controller's exponent.
     lower_order: i32,
 }
+
+/// Heun's method with Euler's as the embedded one, 2(1): two new stages a step. Only ever
+/// tried as the quick pair of [`Integrator::advance_quick_first`], where inputs are slow.
+pub const HE21: Pair = Pair {
+    stages: 3,
+    c: [0.0, 1.0, 1.0, 0.0, 0.0, 0.0, 0.0],
+    a: [
+        [0.0; 7],
+        [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+        [0.5, 0.5, 0.0, 0.0, 0.0, 0.0, 0.0],
+        [0.0; 7],
+        [0.0; 7],
+        [0.0; 7],
+        [0.0; 7],
+    ],
+    e: [-0.5, 0.5, 0.0, 0.0, 0.0, 0.0, 0.0],
+    lower_order: 1,
+};
 
 /// Bogacki & Shampine (1989), 3(2).
 pub const BS32: Pair = Pair {
@@ -357,7 +376,7 @@ mod tests {
                 Ok([y[0]])
             }
         }
-        for (pair, order) in [(&BS32, 3), (&DP54, 5)] {
+        for (pair, order) in [(&HE21, 2), (&BS32, 3), (&DP54, 5)] {
             let error = |h: f64| {
                 let (k, y) =
                     Integrator::stages(pair, &mut Growth, 0.0, h, h, &[1.0], &[1.0]).unwrap();

@@ -7,6 +7,7 @@ use crate::musculotendon::{
     balanced_configuration, isometric_equilibrium, Configuration, EquilibriumError, Musculotendon,
     Parameters,
 };
+use crate::ode::QuickTrials;
 
 pub mod interface {
     include!(concat!(env!("OUT_DIR"), "/MusculotendonUnit.rs"));
@@ -264,6 +265,8 @@ impl Model for MusculotendonUnit {
         ] {
             w.put_f64(x);
         }
+        w.put_i32(u.trials.failures as i32);
+        w.put_i32(u.trials.wait as i32);
         w.put_u8(self.initialized as u8 | (self.in_rupture as u8) << 1);
     }
 
@@ -272,8 +275,16 @@ impl Model for MusculotendonUnit {
         for slot in &mut x {
             *slot = r.get_f64()?;
         }
+        let (failures, wait) = (r.get_i32()?, r.get_i32()?);
         let flags = r.get_u8()?;
+        if !(0..=QuickTrials::MAX_BACKOFF as i32).contains(&failures) || wait < 0 {
+            return Err("the serialized FMU state holds an impossible integrator schedule".into());
+        }
         self.cache = None;
+        self.unit.trials = QuickTrials {
+            failures: failures as u32,
+            wait: wait as u32,
+        };
         let u = &mut self.unit;
         u.params.max_isometric_force = x[0];
         u.params.optimal_fiber_length = x[1];
