@@ -95,10 +95,12 @@ pub fn solve_series_elastic(
     };
     let mut hi = lambda_mt - lambda_ce - lambda_t0;
     let mut lo = f64::NEG_INFINITY;
+    // Cold, start where the SE carries the isometric force: far above it the exponential's
+    // Newton steps crawl down by 1/100 each.
     let mut s = if guess.is_finite() && guess < hi {
         guess
     } else {
-        hi - 0.05
+        (hi - 0.05).min(SeriesElastic::ISOMETRIC_LENGTH)
     };
     for _ in 0..200 {
         let (g, dg, e) = residual(s);
@@ -268,12 +270,18 @@ pub fn isometric_equilibrium(
     let (lo, hi) = ForceLength::roots();
     let lambda_t0 = p.tendon_slack();
     // Positive where the SE force exceeds what the CE holds at rest: the CE would lengthen.
-    // Each solve starts from the last one's λ_SE, a few Newton steps away.
-    let mut guess = f64::NAN;
+    // Each solve starts from λ_SE extrapolated linearly in λ_CE through the last two solves.
+    let mut last: [(f64, f64); 2] = [(f64::NAN, f64::NAN); 2];
     let mut imbalance = |lce: f64| {
-        let (s, _) = solve_series_elastic(lambda_mt, lce, lambda_t0, guess);
-        guess = s;
-        SeriesElastic.value(s) - activation * ForceLength.value(lce)
+        let [(l0, s0), (l1, s1)] = last;
+        let guess = if l1 != l0 {
+            s1 + (s1 - s0) / (l1 - l0) * (lce - l1)
+        } else {
+            s1
+        };
+        let (s, e) = solve_series_elastic(lambda_mt, lce, lambda_t0, guess);
+        last = [(l1, s1), (lce, s)];
+        SeriesElastic.from_exponential(e).0 - activation * ForceLength.value(lce)
     };
     let upper = hi.min(lambda_mt - lambda_t0 - SeriesElastic::slack_length());
     if upper <= lo {
@@ -290,17 +298,35 @@ pub fn isometric_equilibrium(
         let b = lo + (upper - lo) * k as f64 / GRID as f64;
         let fb = imbalance(b);
         if fa >= 0.0 && fb < 0.0 {
-            // Bisection to machine precision: a stable root (lengthens below, shortens above).
-            let (mut x0, mut x1) = (a, b);
+            // A stable root (lengthens below, shortens above), to machine precision by the
+            // Illinois method: regula falsi that halves the weight of an end kept twice, with
+            // bisection where the secant leaves the bracket.
+            let ((mut x0, mut f0), (mut x1, mut f1)) = ((a, fa), (b, fb));
+            let mut kept = 0i8;
             for _ in 0..200 {
+                let secant = x1 - f1 * (x1 - x0) / (f1 - f0);
                 let mid = 0.5 * (x0 + x1);
                 if mid <= x0 || mid >= x1 {
                     break;
                 }
-                if imbalance(mid) >= 0.0 {
-                    x0 = mid;
+                let x = if secant > x0 && secant < x1 {
+                    secant
                 } else {
-                    x1 = mid;
+                    mid
+                };
+                let fx = imbalance(x);
+                if fx >= 0.0 {
+                    (x0, f0) = (x, fx);
+                    if kept == 1 {
+                        f1 *= 0.5;
+                    }
+                    kept = 1;
+                } else {
+                    (x1, f1) = (x, fx);
+                    if kept == -1 {
+                        f0 *= 0.5;
+                    }
+                    kept = -1;
                 }
             }
             return Ok(0.5 * (x0 + x1));
