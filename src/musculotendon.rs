@@ -34,7 +34,8 @@ impl Parameters {
     }
 }
 
-/// Everything about the unit at one instant, given λ_MT, λ_CE and the activation.
+/// Everything about the unit at one instant, given λ_MT, λ_CE and the activation. Kept to 120
+/// bytes (λ_M and λ_T are methods): it is copied at every RHS evaluation.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Configuration {
     pub lambda_mt: f64,
@@ -42,8 +43,6 @@ pub struct Configuration {
     pub lambda_se: f64,
     /// The SE's exponential part at λ_SE, carried from the force-balance solve.
     pub se_exponential: f64,
-    pub lambda_m: f64,
-    pub lambda_t: f64,
     /// ε_T, Eq. 15
     pub tendon_strain: f64,
     pub phi_t: f64,
@@ -56,10 +55,8 @@ pub struct Configuration {
     pub v_ce: f64,
     /// The force asks for more than the fastest lengthening (the thesis' "rupture").
     pub rupture: bool,
-    /// Stiffnesses dφ/dλ of tendon, SE and PE at this configuration.
+    /// The tendon's stiffness dφ_T/dλ_T at this configuration.
     pub k_t: f64,
-    pub k_se: f64,
-    pub k_pe: f64,
     /// ∂λ_SE/∂λ_MT = k_T / (k_T + k_SE + k_PE) and ∂λ_SE/∂λ_CE = −(k_T + k_PE) / (k_T + k_SE
     /// + k_PE), from the implicit force balance; 0 where the unit is slack throughout.
     pub se_per_mt: f64,
@@ -194,8 +191,6 @@ pub fn balanced_configuration(
         lambda_ce,
         lambda_se,
         se_exponential,
-        lambda_m,
-        lambda_t,
         tendon_strain,
         phi_t,
         phi_se,
@@ -205,14 +200,21 @@ pub fn balanced_configuration(
         v_ce,
         rupture,
         k_t,
-        k_se,
-        k_pe,
         se_per_mt: k_t * per_stiffness,
         se_per_ce: -(k_t + k_pe) * per_stiffness,
     }
 }
 
 impl Configuration {
+    /// λ_M = λ_SE + λ_CE
+    pub fn lambda_m(&self) -> f64 {
+        self.lambda_se + self.lambda_ce
+    }
+    /// λ_T = λ_MT − λ_M
+    pub fn lambda_t(&self) -> f64 {
+        self.lambda_mt - self.lambda_m()
+    }
+
     /// φ_CE = a · φ_CEL · φ_CEV(v_CE), Eq. 11; equals φ_SE unless v_CE is clamped.
     pub fn phi_ce(&self) -> f64 {
         self.activation * self.phi_cel * ForceVelocity.value(self.v_ce)
@@ -246,7 +248,7 @@ impl Configuration {
         (
             lambda_t0 * Tendon.integral(self.tendon_strain),
             SeriesElastic.integral(self.lambda_se),
-            ParallelElastic.integral(self.lambda_m),
+            ParallelElastic.integral(self.lambda_m()),
         )
     }
 }

@@ -111,11 +111,11 @@ impl Model for MusculotendonUnit {
                 match r {
                     vr::F_MT => c.phi_t * p.max_isometric_force,
                     vr::LAMBDA_MT => c.lambda_mt,
-                    vr::LAMBDA_M => c.lambda_m,
+                    vr::LAMBDA_M => c.lambda_m(),
                     vr::LAMBDA_CE => c.lambda_ce,
                     vr::DER_LAMBDA_CE => c.lambda_ce_rate(&p),
                     vr::LAMBDA_SE => c.lambda_se,
-                    vr::LAMBDA_T => c.lambda_t,
+                    vr::LAMBDA_T => c.lambda_t(),
                     vr::PHI_T => c.phi_t,
                     vr::PHI_SE => c.phi_se,
                     vr::PHI_PE => c.phi_pe,
