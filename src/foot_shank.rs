@@ -106,8 +106,9 @@ impl Leg {
         let theta2 = c2.acos();
         // θ2 in (0, π): its sine is the positive root.
         let s2 = (1.0 - c2 * c2).sqrt();
-        let g1 = -ratio * s1 / s2;
-        let g2 = -ratio * (c1 * s2 - s1 * c2 * g1) / (s2 * s2);
+        let per_s2 = 1.0 / s2;
+        let g1 = -ratio * s1 * per_s2;
+        let g2 = -ratio * (c1 * s2 - s1 * c2 * g1) * (per_s2 * per_s2);
         Ok(Kinematics {
             theta1,
             theta2,
