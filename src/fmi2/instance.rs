@@ -28,6 +28,9 @@ pub enum StepError {
 /// checked: they name a variable of this model of the right type that may be set now.
 pub trait Model: Clone + Send + 'static {
     fn info() -> &'static ModelInfo;
+    /// Whether `set_real` and `set_integer` check a value before they change anything, so a
+    /// refusal leaves the model as it was; if not, the layer sets on a copy.
+    const SETTERS_REFUSE_IN_PLACE: bool = false;
     /// A model at the start values of its model description.
     fn new() -> Self;
     fn get_real(&mut self, vr: u32) -> f64;
@@ -42,8 +45,8 @@ pub trait Model: Clone + Send + 'static {
     /// Leaves initialization mode at `time`: the model checks its parameters together and
     /// computes its initial state.
     fn exit_initialization(&mut self, time: f64) -> Result<(), String>;
-    /// The first time derivative of a real input, valid from the current time on. Like
-    /// `set_real`, refuses with the model unchanged.
+    /// The first time derivative of a real input, valid from the current time on. Refuses
+    /// with the model unchanged: the layer calls it on the model itself.
     fn set_input_derivative(&mut self, vr: u32, value: f64) -> Result<(), String>;
     /// The first time derivative of a real output at the current time.
     fn output_derivative(&mut self, vr: u32) -> Result<f64, String>;
@@ -266,22 +269,23 @@ impl<M: Model> Instance<M> {
                 let v = self.lookup(function, r, kind)?;
                 self.check_settable(function, v)?;
             }
-            self.apply_all(function, vr, values, &mut apply)
+            self.apply_all(function, vr, values, M::SETTERS_REFUSE_IN_PLACE, &mut apply)
         })();
         r.err().unwrap_or(Status::Ok)
     }
 
-    /// Applies checked values one by one, all or none. A model refuses a single value
-    /// without changing ([`Model::set_real`]), so only several values need a copy to fall
-    /// back to.
+    /// Applies checked values one by one, all or none. Where `apply` refuses a single value
+    /// without changing the model (`single_in_place`), only several values need a copy to
+    /// fall back to.
     fn apply_all<T: Copy>(
         &mut self,
         function: &str,
         vr: &[u32],
         values: &[T],
+        single_in_place: bool,
         mut apply: impl FnMut(&mut M, u32, T) -> Result<(), String>,
     ) -> Result<(), Status> {
-        if let ([r], [x]) = (vr, values) {
+        if let (true, [r], [x]) = (single_in_place, vr, values) {
             return apply(&mut self.model, *r, *x)
                 .map_err(|why| self.fail(Status::Error, function, &why));
         }
@@ -520,7 +524,7 @@ impl<M: Model> Slave for Instance<M> {
                     ));
                 }
             }
-            self.apply_all(F, vr, values, |m, r, x| m.set_input_derivative(r, x))
+            self.apply_all(F, vr, values, true, |m, r, x| m.set_input_derivative(r, x))
         })();
         r.err().unwrap_or(Status::Ok)
     }

@@ -223,6 +223,9 @@ impl Model for FootShank {
         &interface::INFO
     }
 
+    /// `apply_real` and `set_integer` check before they assign.
+    const SETTERS_REFUSE_IN_PLACE: bool = true;
+
     fn new() -> Self {
         let leg = Leg {
             segments: Segments {
