@@ -34,8 +34,8 @@ impl Parameters {
     }
 }
 
-/// Everything about the unit at one instant, given λ_MT, λ_CE and the activation. Kept to 120
-/// bytes (λ_M and λ_T are methods): it is copied at every RHS evaluation.
+/// Everything about the unit at one instant, given λ_MT, λ_CE and the activation. Kept to 104
+/// bytes (what outputs alone need are methods): it is copied at every RHS evaluation.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Configuration {
     pub lambda_mt: f64,
@@ -47,10 +47,7 @@ pub struct Configuration {
     pub tendon_strain: f64,
     pub phi_t: f64,
     pub phi_se: f64,
-    pub phi_pe: f64,
     pub activation: f64,
-    /// φ_CEL(λ_CE), Eq. 13
-    pub phi_cel: f64,
     /// Dimensionless CE velocity of Eq. 14, inside [−2, 2.5].
     pub v_ce: f64,
     /// The force asks for more than the fastest lengthening (the thesis' "rupture").
@@ -173,7 +170,6 @@ pub fn balanced_configuration(
     let tendon_strain = (lambda_t - lambda_t0) * per_t0;
     let (phi_t, dphi_t) = Tendon.value_and_derivative(tendon_strain);
     let (phi_se, k_se) = SeriesElastic.from_exponential(se_exponential);
-    let phi_pe = ParallelElastic.value(lambda_m);
     let phi_cel = ForceLength.value(lambda_ce);
     // Eq. 18: the force–velocity factor the CE must supply to carry the SE force. The
     // reciprocal needs only λ_CE, so it is ready before φ_SE: no division after the solve.
@@ -194,9 +190,7 @@ pub fn balanced_configuration(
         tendon_strain,
         phi_t,
         phi_se,
-        phi_pe,
         activation,
-        phi_cel,
         v_ce,
         rupture,
         k_t,
@@ -214,10 +208,18 @@ impl Configuration {
     pub fn lambda_t(&self) -> f64 {
         self.lambda_mt - self.lambda_m()
     }
+    /// φ_PE(λ_M), Eq. 6
+    pub fn phi_pe(&self) -> f64 {
+        ParallelElastic.value(self.lambda_m())
+    }
+    /// φ_CEL(λ_CE), Eq. 13
+    pub fn phi_cel(&self) -> f64 {
+        ForceLength.value(self.lambda_ce)
+    }
 
     /// φ_CE = a · φ_CEL · φ_CEV(v_CE), Eq. 11; equals φ_SE unless v_CE is clamped.
     pub fn phi_ce(&self) -> f64 {
-        self.activation * self.phi_cel * ForceVelocity.value(self.v_ce)
+        self.activation * self.phi_cel() * ForceVelocity.value(self.v_ce)
     }
 
     /// λ_SE at a nearby (λ_MT, λ_CE) to first order, from the implicit force balance:
@@ -557,12 +559,12 @@ mod tests {
                 };
                 let c = configuration(&p, lambda_mt, lce, a, f64::NAN);
                 assert!(
-                    (c.phi_t - c.phi_se - c.phi_pe).abs() < 1e-10,
+                    (c.phi_t - c.phi_se - c.phi_pe()).abs() < 1e-10,
                     "l_MT {l_mt}: φ_T = φ_SE + φ_PE"
                 );
                 if lce > ForceLength::roots().0 {
                     assert!(
-                        (c.phi_se - a * c.phi_cel).abs() < 1e-10,
+                        (c.phi_se - a * c.phi_cel()).abs() < 1e-10,
                         "l_MT {l_mt} a {a}: φ_SE = a φ_CEL"
                     );
                     assert!(c.v_ce.abs() < 1e-9, "v_CE = {}", c.v_ce);

@@ -22,11 +22,34 @@ pub struct MusculotendonUnit {
     time: f64,
     initialized: bool,
     in_rupture: bool,
-    /// The configuration at `time`, solved once per change of state or input; a step ends
-    /// with it and the next starts from it (its dλ_CE/dt is the first stage). Its λ_SE is
-    /// part of the serialized state (with the SE's exponential part), so a restored instance
-    /// continues bit for bit.
+    /// The configuration at `time`, dropped by any change of state or input.
     cache: Option<Configuration>,
+    /// The last configuration a step ended with or a read solved after initialization, with
+    /// the parameters it was solved for. It is not dropped but matched: it is the
+    /// configuration now while parameters, activation, λ_CE and λ_MT are still its own (after
+    /// a master set l_MT to the length the step ended at, or a refused value). The next step
+    /// starts from it (its dλ_CE/dt is the first stage). Its λ_SE and SE exponential are part
+    /// of the serialized state, so a restored instance continues bit for bit.
+    known: Option<(KnownAt, Configuration)>,
+}
+
+/// What a configuration depends on besides activation and λ_CE (which it holds): l_MT now
+/// and the two parameters that enter the force balance.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct KnownAt {
+    length: f64,
+    optimal_fiber_length: f64,
+    tendon_slack_length: f64,
+}
+
+impl KnownAt {
+    fn of(unit: &Musculotendon, time: f64) -> Self {
+        KnownAt {
+            length: unit.input.at(time),
+            optimal_fiber_length: unit.params.optimal_fiber_length,
+            tendon_slack_length: unit.params.tendon_slack_length,
+        }
+    }
 }
 
 fn positive(name: &str, unit: &str, x: f64) -> Result<f64, String> {
@@ -53,10 +76,23 @@ impl MusculotendonUnit {
         Ok(l)
     }
 
+    /// The configuration at `time` if it is known without solving: `cache`, or `known`
+    /// where nothing it depends on has changed since.
+    fn known_configuration(&self) -> Option<Configuration> {
+        self.cache.or_else(|| {
+            let (at, c) = self.known?;
+            let u = &self.unit;
+            let unchanged = at == KnownAt::of(u, self.time)
+                && c.activation == u.activation
+                && c.lambda_ce == u.lambda_ce;
+            unchanged.then_some(c)
+        })
+    }
+
     /// The configuration now. Before initialization ends, the CE is placed at its isometric
     /// equilibrium for the current inputs, so initial unknowns are the values the FMU starts with.
     fn configuration(&mut self) -> Configuration {
-        if let Some(c) = self.cache {
+        if let Some(c) = self.known_configuration() {
             return c;
         }
         if !self.initialized {
@@ -67,6 +103,9 @@ impl MusculotendonUnit {
         }
         let c = self.unit.configuration(self.time);
         self.cache = Some(c);
+        if self.initialized {
+            self.known = Some((KnownAt::of(&self.unit, self.time), c));
+        }
         c
     }
 }
@@ -90,6 +129,7 @@ impl Model for MusculotendonUnit {
             initialized: false,
             in_rupture: false,
             cache: None,
+            known: None,
         }
     }
 
@@ -118,7 +158,7 @@ impl Model for MusculotendonUnit {
                     vr::LAMBDA_T => c.lambda_t(),
                     vr::PHI_T => c.phi_t,
                     vr::PHI_SE => c.phi_se,
-                    vr::PHI_PE => c.phi_pe,
+                    vr::PHI_PE => c.phi_pe(),
                     vr::PHI_CE => c.phi_ce(),
                     vr::V_CE => c.v_ce,
                     vr::EPSILON_T => c.tendon_strain,
@@ -220,7 +260,8 @@ impl Model for MusculotendonUnit {
     }
 
     fn do_step(&mut self, t: f64, h: f64) -> Result<Option<String>, StepError> {
-        let (report, end) = self.unit.step(t, h, self.cache).map_err(|e| {
+        let start = self.known_configuration();
+        let (report, end) = self.unit.step(t, h, start).map_err(|e| {
             StepError::Discard(format!(
                 "l_MT = {:.6} m at t = {:.6} s (extrapolated with dl_MT/dt = {} m/s) is below the shortest admissible {:.6} m",
                 e.length,
@@ -233,6 +274,7 @@ impl Model for MusculotendonUnit {
         self.unit.input.length = self.unit.input.at(self.time);
         self.unit.input.set_at = self.time;
         self.cache = Some(end);
+        self.known = Some((KnownAt::of(&self.unit, self.time), end));
         let entered = report.rupture && !self.in_rupture;
         self.in_rupture = report.rupture;
         Ok(entered.then(|| {
@@ -245,6 +287,8 @@ impl Model for MusculotendonUnit {
 
     fn write_state(&self, w: &mut state::Writer) {
         let u = &self.unit;
+        // The configuration now, if known, so the restored instance continues from it.
+        let known = self.known_configuration();
         for x in [
             u.params.max_isometric_force,
             u.params.optimal_fiber_length,
@@ -260,8 +304,8 @@ impl Model for MusculotendonUnit {
             u.integrator.step_hint,
             self.tolerance,
             self.time,
-            self.cache.map_or(f64::NAN, |c| c.lambda_se),
-            self.cache.map_or(f64::NAN, |c| c.se_exponential),
+            known.map_or(f64::NAN, |c| c.lambda_se),
+            known.map_or(f64::NAN, |c| c.se_exponential),
         ] {
             w.put_f64(x);
         }
@@ -281,6 +325,7 @@ impl Model for MusculotendonUnit {
             return Err("the serialized FMU state holds an impossible integrator schedule".into());
         }
         self.cache = None;
+        self.known = None;
         self.unit.trials = QuickTrials {
             failures: failures as u32,
             wait: wait as u32,
@@ -314,14 +359,18 @@ impl Model for MusculotendonUnit {
         // The cached configuration, rebuilt from its λ_SE without iteration: the same bits.
         if x[14].is_finite() && x[15].is_finite() {
             let u = &self.unit;
-            self.cache = Some(balanced_configuration(
+            let c = balanced_configuration(
                 &u.params,
                 u.lambda_mt(self.time),
                 u.lambda_ce,
                 x[14],
                 x[15],
                 u.activation,
-            ));
+            );
+            self.cache = Some(c);
+            if self.initialized {
+                self.known = Some((KnownAt::of(u, self.time), c));
+            }
         }
         Ok(())
     }
