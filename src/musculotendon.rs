@@ -6,7 +6,7 @@
 //! state is λ_CE; λ_SE follows from the force balance of Eq. 3–4 (φ_T = φ_SE + φ_PE).
 
 use crate::curves::{Curve, ForceLength, ForceVelocity, ParallelElastic, SeriesElastic, Tendon};
-use crate::ode::{Integrator, Rhs};
+use crate::ode::{Integrator, QuickTrials, Rhs, BS32, HE21};
 
 /// The muscle-specific parameters (thesis Table 2; the drop jump uses F_iso = 7000 N).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -34,57 +34,72 @@ impl Parameters {
     }
 }
 
-/// Everything about the unit at one instant, given λ_MT, λ_CE and the activation.
+/// Everything about the unit at one instant, given λ_MT, λ_CE and the activation. Kept to 104
+/// bytes (what outputs alone need are methods): it is copied at every RHS evaluation.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Configuration {
     pub lambda_mt: f64,
     pub lambda_ce: f64,
     pub lambda_se: f64,
-    pub lambda_m: f64,
-    pub lambda_t: f64,
+    /// The SE's exponential part at λ_SE, carried from the force-balance solve.
+    pub se_exponential: f64,
     /// ε_T, Eq. 15
     pub tendon_strain: f64,
     pub phi_t: f64,
     pub phi_se: f64,
-    pub phi_pe: f64,
-    /// φ_CE = a · φ_CEL · φ_CEV(v_CE), Eq. 11; equals φ_SE unless v_CE is clamped.
-    pub phi_ce: f64,
-    pub phi_cel: f64,
+    pub activation: f64,
     /// Dimensionless CE velocity of Eq. 14, inside [−2, 2.5].
     pub v_ce: f64,
     /// The force asks for more than the fastest lengthening (the thesis' "rupture").
     pub rupture: bool,
-    /// Stiffnesses dφ/dλ of tendon, SE and PE at this configuration.
+    /// The tendon's stiffness dφ_T/dλ_T at this configuration.
     pub k_t: f64,
-    pub k_se: f64,
-    pub k_pe: f64,
+    /// ∂λ_SE/∂λ_MT = k_T / (k_T + k_SE + k_PE) and ∂λ_SE/∂λ_CE = −(k_T + k_PE) / (k_T + k_SE
+    /// + k_PE), from the implicit force balance; 0 where the unit is slack throughout.
+    pub se_per_mt: f64,
+    pub se_per_ce: f64,
 }
+
+/// A Newton correction this small ends the force-balance solve: with |g″/2g′| ≲ 50 (the SE's
+/// exponential has rate 100), the error left after it is ≲ 50 δ² < 1e-16, below an ulp of λ_SE.
+const NEWTON_CONVERGED: f64 = 1e-9;
 
 /// Solves the force balance φ_T(λ_MT − λ_SE − λ_CE) = φ_SE(λ_SE) + φ_PE(λ_SE + λ_CE) for λ_SE
 /// by Newton's method inside a bracket that shrinks with every iterate. The residual is
 /// strictly decreasing near its root, which always exists: at λ_SE = λ_MT − λ_CE − λ_T0 the
 /// tendon is slack (φ_T = 1e-5 < 1e-3 ≤ φ_SE), and a short enough λ_SE stretches it to any force.
-pub fn solve_series_elastic(lambda_mt: f64, lambda_ce: f64, lambda_t0: f64, guess: f64) -> f64 {
+/// Returns λ_SE and the SE's exponential part there, which the configuration needs.
+pub fn solve_series_elastic(
+    lambda_mt: f64,
+    lambda_ce: f64,
+    lambda_t0: f64,
+    guess: f64,
+) -> (f64, f64) {
+    // Multiplications by the reciprocal: divisions are slow and this is the hot loop.
+    let per_t0 = 1.0 / lambda_t0;
     let residual = |s: f64| {
         let (ft, kt) =
-            Tendon.value_and_derivative((lambda_mt - s - lambda_ce - lambda_t0) / lambda_t0);
-        let (fse, kse) = SeriesElastic.value_and_derivative(s);
+            Tendon.value_and_derivative((lambda_mt - s - lambda_ce - lambda_t0) * per_t0);
+        let e = SeriesElastic::exponential_part(s);
+        let (fse, kse) = SeriesElastic.from_exponential(e);
         let m = s + lambda_ce;
         let g = ft - fse - ParallelElastic.value(m);
-        let dg = -kt / lambda_t0 - kse - ParallelElastic.derivative(m);
-        (g, dg)
+        let dg = -kt * per_t0 - kse - ParallelElastic.derivative(m);
+        (g, dg, e)
     };
     let mut hi = lambda_mt - lambda_ce - lambda_t0;
     let mut lo = f64::NEG_INFINITY;
+    // Cold, start where the SE carries the isometric force: far above it the exponential's
+    // Newton steps crawl down by 1/100 each.
     let mut s = if guess.is_finite() && guess < hi {
         guess
     } else {
-        hi - 0.05
+        (hi - 0.05).min(SeriesElastic::ISOMETRIC_LENGTH)
     };
     for _ in 0..200 {
-        let (g, dg) = residual(s);
+        let (g, dg, e) = residual(s);
         if g == 0.0 {
-            return s;
+            return (s, e);
         }
         if g > 0.0 {
             lo = s;
@@ -92,20 +107,29 @@ pub fn solve_series_elastic(lambda_mt: f64, lambda_ce: f64, lambda_t0: f64, gues
             hi = s;
         }
         let newton = s - g / dg;
-        let next = if dg < 0.0 && newton > lo && newton < hi {
-            newton
-        } else if lo.is_finite() {
+        if dg < 0.0 {
+            // Tested before the bracket: a converged step may round onto or past its end.
+            if (newton - s).abs() <= NEWTON_CONVERGED {
+                let root = newton.max(lo).min(hi);
+                return (root, SeriesElastic::shift_exponential_part(e, root - s));
+            }
+            if newton > lo && newton < hi {
+                s = newton;
+                continue;
+            }
+        }
+        let next = if lo.is_finite() {
             0.5 * (lo + hi)
         } else {
             // No lower bracket yet: step down until the tendon pulls harder than SE + PE.
             s - 2.0 * (hi - s).max(0.01)
         };
         if (next - s).abs() <= 1e-14 * (1.0 + s.abs()) {
-            return next;
+            return (next, SeriesElastic::exponential_part(next));
         }
         s = next;
     }
-    s
+    (s, SeriesElastic::exponential_part(s))
 }
 
 /// The configuration at (λ_MT, λ_CE, activation); `guess` warm-starts the λ_SE solve.
@@ -116,38 +140,95 @@ pub fn configuration(
     activation: f64,
     guess: f64,
 ) -> Configuration {
+    let (lambda_se, se_exponential) =
+        solve_series_elastic(lambda_mt, lambda_ce, p.tendon_slack(), guess);
+    balanced_configuration(
+        p,
+        lambda_mt,
+        lambda_ce,
+        lambda_se,
+        se_exponential,
+        activation,
+    )
+}
+
+/// The configuration at (λ_MT, λ_CE, activation) for `lambda_se`, the solution of the force
+/// balance there (not checked), and `se_exponential`, the SE's exponential part at it
+/// ([`SeriesElastic::exponential_part`]): everything else follows without iteration.
+pub fn balanced_configuration(
+    p: &Parameters,
+    lambda_mt: f64,
+    lambda_ce: f64,
+    lambda_se: f64,
+    se_exponential: f64,
+    activation: f64,
+) -> Configuration {
     let lambda_t0 = p.tendon_slack();
-    let lambda_se = solve_series_elastic(lambda_mt, lambda_ce, lambda_t0, guess);
     let lambda_m = lambda_se + lambda_ce;
     let lambda_t = lambda_mt - lambda_m;
-    let tendon_strain = (lambda_t - lambda_t0) / lambda_t0;
+    let per_t0 = 1.0 / lambda_t0;
+    let tendon_strain = (lambda_t - lambda_t0) * per_t0;
     let (phi_t, dphi_t) = Tendon.value_and_derivative(tendon_strain);
-    let (phi_se, k_se) = SeriesElastic.value_and_derivative(lambda_se);
-    let phi_pe = ParallelElastic.value(lambda_m);
+    let (phi_se, k_se) = SeriesElastic.from_exponential(se_exponential);
     let phi_cel = ForceLength.value(lambda_ce);
-    // Eq. 18: the force–velocity factor the CE must supply to carry the SE force.
-    let (v_ce, rupture) = ForceVelocity.inverse(phi_se / (activation * phi_cel));
+    // Eq. 18: the force–velocity factor the CE must supply to carry the SE force. The
+    // reciprocal needs only λ_CE, so it is ready before φ_SE: no division after the solve.
+    let per_isometric = 1.0 / (activation * phi_cel);
+    let (v_ce, rupture) = ForceVelocity.inverse(phi_se * per_isometric);
+    let (k_t, k_pe) = (dphi_t * per_t0, ParallelElastic.derivative(lambda_m));
+    let stiffness = k_t + k_se + k_pe;
+    let per_stiffness = if stiffness > 0.0 {
+        1.0 / stiffness
+    } else {
+        0.0
+    };
     Configuration {
         lambda_mt,
         lambda_ce,
         lambda_se,
-        lambda_m,
-        lambda_t,
+        se_exponential,
         tendon_strain,
         phi_t,
         phi_se,
-        phi_pe,
-        phi_ce: activation * phi_cel * ForceVelocity.value(v_ce),
-        phi_cel,
+        activation,
         v_ce,
         rupture,
-        k_t: dphi_t / lambda_t0,
-        k_se,
-        k_pe: ParallelElastic.derivative(lambda_m),
+        k_t,
+        se_per_mt: k_t * per_stiffness,
+        se_per_ce: -(k_t + k_pe) * per_stiffness,
     }
 }
 
 impl Configuration {
+    /// λ_M = λ_SE + λ_CE
+    pub fn lambda_m(&self) -> f64 {
+        self.lambda_se + self.lambda_ce
+    }
+    /// λ_T = λ_MT − λ_M
+    pub fn lambda_t(&self) -> f64 {
+        self.lambda_mt - self.lambda_m()
+    }
+    /// φ_PE(λ_M), Eq. 6
+    pub fn phi_pe(&self) -> f64 {
+        ParallelElastic.value(self.lambda_m())
+    }
+    /// φ_CEL(λ_CE), Eq. 13
+    pub fn phi_cel(&self) -> f64 {
+        ForceLength.value(self.lambda_ce)
+    }
+
+    /// φ_CE = a · φ_CEL · φ_CEV(v_CE), Eq. 11; equals φ_SE unless v_CE is clamped.
+    pub fn phi_ce(&self) -> f64 {
+        self.activation * self.phi_cel() * ForceVelocity.value(self.v_ce)
+    }
+
+    /// λ_SE at a nearby (λ_MT, λ_CE) to first order, from the implicit force balance:
+    /// the warm start of the next solve.
+    pub fn predict_series_elastic(&self, lambda_mt: f64, lambda_ce: f64) -> f64 {
+        let (dmt, dce) = (lambda_mt - self.lambda_mt, lambda_ce - self.lambda_ce);
+        self.lambda_se + self.se_per_mt * dmt + self.se_per_ce * dce
+    }
+
     /// dλ_CE/dt (Eq. 17), zero while the CE is held at λ_CEmin and would shorten further.
     pub fn lambda_ce_rate(&self, p: &Parameters) -> f64 {
         if self.lambda_ce <= ForceLength::roots().0 && self.v_ce < 0.0 {
@@ -160,12 +241,7 @@ impl Configuration {
     /// dφ_T/dt, exact from the implicit force balance g(λ_SE; λ_MT, λ_CE) = 0:
     /// dλ_SE/dt = (k_T λ̇_MT − (k_T + k_PE) λ̇_CE) / (k_T + k_SE + k_PE).
     pub fn tendon_force_rate(&self, lambda_mt_rate: f64, lambda_ce_rate: f64) -> f64 {
-        let stiffness = self.k_t + self.k_se + self.k_pe;
-        if stiffness <= 0.0 {
-            return 0.0;
-        }
-        let se_rate =
-            (self.k_t * lambda_mt_rate - (self.k_t + self.k_pe) * lambda_ce_rate) / stiffness;
+        let se_rate = self.se_per_mt * lambda_mt_rate + self.se_per_ce * lambda_ce_rate;
         self.k_t * (lambda_mt_rate - se_rate - lambda_ce_rate)
     }
 
@@ -174,7 +250,7 @@ impl Configuration {
         (
             lambda_t0 * Tendon.integral(self.tendon_strain),
             SeriesElastic.integral(self.lambda_se),
-            ParallelElastic.integral(self.lambda_m),
+            ParallelElastic.integral(self.lambda_m()),
         )
     }
 }
@@ -198,9 +274,18 @@ pub fn isometric_equilibrium(
     let (lo, hi) = ForceLength::roots();
     let lambda_t0 = p.tendon_slack();
     // Positive where the SE force exceeds what the CE holds at rest: the CE would lengthen.
-    let imbalance = |lce: f64| {
-        let s = solve_series_elastic(lambda_mt, lce, lambda_t0, f64::NAN);
-        SeriesElastic.value(s) - activation * ForceLength.value(lce)
+    // Each solve starts from λ_SE extrapolated linearly in λ_CE through the last two solves.
+    let mut last: [(f64, f64); 2] = [(f64::NAN, f64::NAN); 2];
+    let mut imbalance = |lce: f64| {
+        let [(l0, s0), (l1, s1)] = last;
+        let guess = if l1 != l0 {
+            s1 + (s1 - s0) / (l1 - l0) * (lce - l1)
+        } else {
+            s1
+        };
+        let (s, e) = solve_series_elastic(lambda_mt, lce, lambda_t0, guess);
+        last = [(l1, s1), (lce, s)];
+        SeriesElastic.from_exponential(e).0 - activation * ForceLength.value(lce)
     };
     let upper = hi.min(lambda_mt - lambda_t0 - SeriesElastic::slack_length());
     if upper <= lo {
@@ -217,17 +302,35 @@ pub fn isometric_equilibrium(
         let b = lo + (upper - lo) * k as f64 / GRID as f64;
         let fb = imbalance(b);
         if fa >= 0.0 && fb < 0.0 {
-            // Bisection to machine precision: a stable root (lengthens below, shortens above).
-            let (mut x0, mut x1) = (a, b);
+            // A stable root (lengthens below, shortens above), to machine precision by the
+            // Illinois method: regula falsi that halves the weight of an end kept twice, with
+            // bisection where the secant leaves the bracket.
+            let ((mut x0, mut f0), (mut x1, mut f1)) = ((a, fa), (b, fb));
+            let mut kept = 0i8;
             for _ in 0..200 {
+                let secant = x1 - f1 * (x1 - x0) / (f1 - f0);
                 let mid = 0.5 * (x0 + x1);
                 if mid <= x0 || mid >= x1 {
                     break;
                 }
-                if imbalance(mid) >= 0.0 {
-                    x0 = mid;
+                let x = if secant > x0 && secant < x1 {
+                    secant
                 } else {
-                    x1 = mid;
+                    mid
+                };
+                let fx = imbalance(x);
+                if fx >= 0.0 {
+                    (x0, f0) = (x, fx);
+                    if kept == 1 {
+                        f1 *= 0.5;
+                    }
+                    kept = 1;
+                } else {
+                    (x1, f1) = (x, fx);
+                    if kept == -1 {
+                        f0 *= 0.5;
+                    }
+                    kept = -1;
                 }
             }
             return Ok(0.5 * (x0 + x1));
@@ -235,7 +338,7 @@ pub fn isometric_equilibrium(
         a = b;
         fa = fb;
     }
-    let s = solve_series_elastic(lambda_mt, upper, lambda_t0, f64::NAN);
+    let (s, _) = solve_series_elastic(lambda_mt, upper, lambda_t0, f64::NAN);
     Err(EquilibriumError::TooLong {
         force: SeriesElastic.value(s),
     })
@@ -265,6 +368,8 @@ pub struct Musculotendon {
     /// Last solved λ_SE, the warm start of the next force balance.
     pub(crate) lambda_se: f64,
     pub(crate) integrator: Integrator,
+    /// When the integrator next tries a single Heun step over the interval.
+    pub(crate) trials: QuickTrials,
 }
 
 /// The shortest MT length an input may reach inside a step [m].
@@ -276,7 +381,8 @@ pub struct TooShort {
 
 struct Dynamics<'a> {
     unit: &'a Musculotendon,
-    guess: f64,
+    /// The configuration of the last evaluation, which warm-starts the next.
+    last: Configuration,
     rupture: bool,
 }
 
@@ -288,14 +394,10 @@ impl Rhs<1> for Dynamics<'_> {
         if !(length >= u.params.min_mt_length()) {
             return Err(TooShort { length, time: t });
         }
-        let c = configuration(
-            &u.params,
-            length / u.params.optimal_fiber_length,
-            y[0],
-            u.activation,
-            self.guess,
-        );
-        self.guess = c.lambda_se;
+        let lambda_mt = length / u.params.optimal_fiber_length;
+        let guess = self.last.predict_series_elastic(lambda_mt, y[0]);
+        let c = configuration(&u.params, lambda_mt, y[0], u.activation, guess);
+        self.last = c;
         self.rupture |= c.rupture;
         Ok([c.lambda_ce_rate(&u.params)])
     }
@@ -323,11 +425,13 @@ impl Musculotendon {
             lambda_ce: ForceLength::optimal_length(),
             lambda_se: SeriesElastic::ISOMETRIC_LENGTH,
             integrator: Integrator::new(tolerance),
+            trials: QuickTrials::default(),
         }
     }
 
     pub fn set_tolerance(&mut self, tolerance: f64) {
         self.integrator = Integrator::new(tolerance);
+        self.trials = QuickTrials::default();
     }
 
     pub fn lambda_mt(&self, t: f64) -> f64 {
@@ -360,8 +464,15 @@ impl Musculotendon {
         Ok(())
     }
 
-    /// Integrates λ_CE from `t` to `t + h`. On error nothing changes.
-    pub fn step(&mut self, t: f64, h: f64) -> Result<StepReport, TooShort> {
+    /// Integrates λ_CE from `t` to `t + h`, starting from `start`, the configuration at `t`
+    /// as [`Musculotendon::configuration`] gives it (computed here if `None`). Returns the
+    /// configuration at `t + h`, the next step's start. On error nothing changes.
+    pub fn step(
+        &mut self,
+        t: f64,
+        h: f64,
+        start: Option<Configuration>,
+    ) -> Result<(StepReport, Configuration), TooShort> {
         // The input is linear in t, so checking the end of the step covers all of it.
         let end = self.input.at(t + h);
         if !(end >= self.params.min_mt_length()) {
@@ -370,23 +481,55 @@ impl Musculotendon {
                 time: t + h,
             });
         }
+        let y0 = [self.lambda_ce];
+        let start = match start {
+            Some(c) => c,
+            None => {
+                if !(self.input.at(t) >= self.params.min_mt_length()) {
+                    return Err(TooShort {
+                        length: self.input.at(t),
+                        time: t,
+                    });
+                }
+                self.configuration(t)
+            }
+        };
         let mut dynamics = Dynamics {
             unit: self,
-            guess: self.lambda_se,
-            rupture: false,
+            last: start,
+            rupture: start.rupture,
         };
-        let y0 = [self.lambda_ce];
-        let dy0 = dynamics.eval(t, &y0)?;
+        let dy0 = [start.lambda_ce_rate(&self.params)];
         let mut integrator = self.integrator;
-        let (y, _) = integrator.advance(&mut dynamics, t, h, y0, dy0)?;
+        let mut trials = self.trials;
+        let (y, _) = integrator.advance_quick_first(
+            &mut trials,
+            &HE21,
+            &BS32,
+            &mut dynamics,
+            t,
+            h,
+            y0,
+            dy0,
+        )?;
         let report = StepReport {
             rupture: dynamics.rupture,
         };
-        let guess = dynamics.guess;
+        // The last evaluation is the end of the step unless the step ended on a projection
+        // or a sliver short of t + h; then the end is solved from it.
+        let lambda_mt = self.lambda_mt(t + h);
+        let last = dynamics.last;
+        let end = if last.lambda_mt == lambda_mt && last.lambda_ce == y[0] {
+            last
+        } else {
+            let guess = last.predict_series_elastic(lambda_mt, y[0]);
+            configuration(&self.params, lambda_mt, y[0], self.activation, guess)
+        };
         self.lambda_ce = y[0];
-        self.lambda_se = guess;
+        self.lambda_se = end.lambda_se;
         self.integrator = integrator;
-        Ok(report)
+        self.trials = trials;
+        Ok((report, end))
     }
 }
 
@@ -416,12 +559,12 @@ mod tests {
                 };
                 let c = configuration(&p, lambda_mt, lce, a, f64::NAN);
                 assert!(
-                    (c.phi_t - c.phi_se - c.phi_pe).abs() < 1e-10,
+                    (c.phi_t - c.phi_se - c.phi_pe()).abs() < 1e-10,
                     "l_MT {l_mt}: φ_T = φ_SE + φ_PE"
                 );
                 if lce > ForceLength::roots().0 {
                     assert!(
-                        (c.phi_se - a * c.phi_cel).abs() < 1e-10,
+                        (c.phi_se - a * c.phi_cel()).abs() < 1e-10,
                         "l_MT {l_mt} a {a}: φ_SE = a φ_CEL"
                     );
                     assert!(c.v_ce.abs() < 1e-9, "v_CE = {}", c.v_ce);
@@ -475,7 +618,7 @@ mod tests {
             rate: -1000.0,
             set_at: 0.0,
         };
-        assert!(u.step(0.0, 1e-3).is_err());
+        assert!(u.step(0.0, 1e-3, None).is_err());
         assert_eq!(u.lambda_ce, before.lambda_ce);
     }
 }

@@ -28,6 +28,9 @@ pub enum StepError {
 /// checked: they name a variable of this model of the right type that may be set now.
 pub trait Model: Clone + Send + 'static {
     fn info() -> &'static ModelInfo;
+    /// Whether `set_real` and `set_integer` check a value before they change anything, so a
+    /// refusal leaves the model as it was; if not, the layer sets on a copy.
+    const SETTERS_REFUSE_IN_PLACE: bool = false;
     /// A model at the start values of its model description.
     fn new() -> Self;
     fn get_real(&mut self, vr: u32) -> f64;
@@ -42,7 +45,8 @@ pub trait Model: Clone + Send + 'static {
     /// Leaves initialization mode at `time`: the model checks its parameters together and
     /// computes its initial state.
     fn exit_initialization(&mut self, time: f64) -> Result<(), String>;
-    /// The first time derivative of a real input, valid from the current time on.
+    /// The first time derivative of a real input, valid from the current time on. Refuses
+    /// with the model unchanged: the layer calls it on the model itself.
     fn set_input_derivative(&mut self, vr: u32, value: f64) -> Result<(), String>;
     /// The first time derivative of a real output at the current time.
     fn output_derivative(&mut self, vr: u32) -> Result<f64, String>;
@@ -162,6 +166,9 @@ impl<M: Model> Instance<M> {
         &self.model
     }
 
+    /// Logs a refusal or failure; off the hot path of every call, which only checks.
+    #[cold]
+    #[inline(never)]
     fn fail(&mut self, status: Status, function: &str, message: &str) -> Status {
         self.logger.log(
             status,
@@ -176,6 +183,7 @@ impl<M: Model> Instance<M> {
     }
 
     /// Refuses a call outside the phases the standard allows it in.
+    #[inline]
     fn allow(&mut self, function: &str, phases: &[Phase]) -> Result<(), Status> {
         if phases.contains(&self.phase) {
             Ok(())
@@ -188,6 +196,7 @@ impl<M: Model> Instance<M> {
         }
     }
 
+    #[inline]
     fn lookup(&mut self, function: &str, vr: u32, kind: Kind) -> Result<&'static Variable, Status> {
         M::info().variable(vr, kind).ok_or_else(|| {
             self.fail(
@@ -198,6 +207,7 @@ impl<M: Model> Instance<M> {
         })
     }
 
+    #[inline]
     fn check_lengths(&mut self, function: &str, a: usize, b: usize) -> Result<(), Status> {
         if a == b {
             Ok(())
@@ -210,6 +220,7 @@ impl<M: Model> Instance<M> {
         }
     }
 
+    #[inline]
     fn check_settable(&mut self, function: &str, v: &Variable) -> Result<(), Status> {
         if v.settable_in(self.phase) {
             Ok(())
@@ -258,16 +269,34 @@ impl<M: Model> Instance<M> {
                 let v = self.lookup(function, r, kind)?;
                 self.check_settable(function, v)?;
             }
-            let mut candidate = self.model.clone();
-            for (&r, &x) in vr.iter().zip(values) {
-                if let Err(why) = apply(&mut candidate, r, x) {
-                    return Err(self.fail(Status::Error, function, &why));
-                }
-            }
-            self.model = candidate;
-            Ok(())
+            self.apply_all(function, vr, values, M::SETTERS_REFUSE_IN_PLACE, &mut apply)
         })();
         r.err().unwrap_or(Status::Ok)
+    }
+
+    /// Applies checked values one by one, all or none. Where `apply` refuses a single value
+    /// without changing the model (`single_in_place`), only several values need a copy to
+    /// fall back to.
+    fn apply_all<T: Copy>(
+        &mut self,
+        function: &str,
+        vr: &[u32],
+        values: &[T],
+        single_in_place: bool,
+        mut apply: impl FnMut(&mut M, u32, T) -> Result<(), String>,
+    ) -> Result<(), Status> {
+        if let (true, [r], [x]) = (single_in_place, vr, values) {
+            return apply(&mut self.model, *r, *x)
+                .map_err(|why| self.fail(Status::Error, function, &why));
+        }
+        let mut candidate = self.model.clone();
+        for (&r, &x) in vr.iter().zip(values) {
+            if let Err(why) = apply(&mut candidate, r, x) {
+                return Err(self.fail(Status::Error, function, &why));
+            }
+        }
+        self.model = candidate;
+        Ok(())
     }
 
     fn get_values<T>(
@@ -292,6 +321,7 @@ impl<M: Model> Instance<M> {
         r.err().unwrap_or(Status::Ok)
     }
 
+    #[inline]
     fn check_order(&mut self, function: &str, order: &[i32]) -> Result<(), Status> {
         match order.iter().find(|&&o| o != 1) {
             Some(o) => Err(self.fail(
@@ -494,14 +524,7 @@ impl<M: Model> Slave for Instance<M> {
                     ));
                 }
             }
-            let mut candidate = self.model.clone();
-            for (&r, &x) in vr.iter().zip(values) {
-                if let Err(why) = candidate.set_input_derivative(r, x) {
-                    return Err(self.fail(Status::Error, F, &why));
-                }
-            }
-            self.model = candidate;
-            Ok(())
+            self.apply_all(F, vr, values, true, |m, r, x| m.set_input_derivative(r, x))
         })();
         r.err().unwrap_or(Status::Ok)
     }
@@ -560,10 +583,9 @@ impl<M: Model> Slave for Instance<M> {
             );
             return self.fail(Status::Error, F, &why);
         }
-        let mut candidate = self.model.clone();
-        match candidate.do_step(self.time, h) {
+        // A model is unchanged by a step that fails (the contract of Model::do_step).
+        match self.model.do_step(self.time, h) {
             Ok(warning) => {
-                self.model = candidate;
                 self.time = t + h;
                 self.last_successful_time = self.time;
                 match warning {

@@ -4,8 +4,10 @@ use crate::fmi2::instance::{Model, StepError};
 use crate::fmi2::state;
 use crate::fmi2::variables::ModelInfo;
 use crate::musculotendon::{
-    isometric_equilibrium, Configuration, EquilibriumError, Musculotendon, Parameters,
+    balanced_configuration, isometric_equilibrium, Configuration, EquilibriumError, Musculotendon,
+    Parameters,
 };
+use crate::ode::QuickTrials;
 
 pub mod interface {
     include!(concat!(env!("OUT_DIR"), "/MusculotendonUnit.rs"));
@@ -25,8 +27,34 @@ pub struct MusculotendonUnit {
     /// Initialization ended without a length from the master: the first `l_MT` set before
     /// the first step re-solves the start equilibrium (masters that set inputs only in step mode).
     start_pending: bool,
-    /// The configuration at `time`, solved once per change of state or input.
+    /// The configuration at `time`, dropped by any change of state or input.
     cache: Option<Configuration>,
+    /// The last configuration a step ended with or a read solved after initialization, with
+    /// the parameters it was solved for. It is not dropped but matched: it is the
+    /// configuration now while parameters, activation, λ_CE and λ_MT are still its own (after
+    /// a master set l_MT to the length the step ended at, or a refused value). The next step
+    /// starts from it (its dλ_CE/dt is the first stage). Its λ_SE and SE exponential are part
+    /// of the serialized state, so a restored instance continues bit for bit.
+    known: Option<(KnownAt, Configuration)>,
+}
+
+/// What a configuration depends on besides activation and λ_CE (which it holds): l_MT now
+/// and the two parameters that enter the force balance.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct KnownAt {
+    length: f64,
+    optimal_fiber_length: f64,
+    tendon_slack_length: f64,
+}
+
+impl KnownAt {
+    fn of(unit: &Musculotendon, time: f64) -> Self {
+        KnownAt {
+            length: unit.input.at(time),
+            optimal_fiber_length: unit.params.optimal_fiber_length,
+            tendon_slack_length: unit.params.tendon_slack_length,
+        }
+    }
 }
 
 fn positive(name: &str, unit: &str, x: f64) -> Result<f64, String> {
@@ -53,10 +81,23 @@ impl MusculotendonUnit {
         Ok(l)
     }
 
+    /// The configuration at `time` if it is known without solving: `cache`, or `known`
+    /// where nothing it depends on has changed since.
+    fn known_configuration(&self) -> Option<Configuration> {
+        self.cache.or_else(|| {
+            let (at, c) = self.known?;
+            let u = &self.unit;
+            let unchanged = at == KnownAt::of(u, self.time)
+                && c.activation == u.activation
+                && c.lambda_ce == u.lambda_ce;
+            unchanged.then_some(c)
+        })
+    }
+
     /// The configuration now. Before initialization ends, the CE is placed at its isometric
     /// equilibrium for the current inputs, so initial unknowns are the values the FMU starts with.
     fn configuration(&mut self) -> Configuration {
-        if let Some(c) = self.cache {
+        if let Some(c) = self.known_configuration() {
             return c;
         }
         if !self.initialized {
@@ -67,6 +108,9 @@ impl MusculotendonUnit {
         }
         let c = self.unit.configuration(self.time);
         self.cache = Some(c);
+        if self.initialized {
+            self.known = Some((KnownAt::of(&self.unit, self.time), c));
+        }
         c
     }
 
@@ -88,6 +132,9 @@ impl Model for MusculotendonUnit {
         &interface::INFO
     }
 
+    /// `set_real` checks before it assigns.
+    const SETTERS_REFUSE_IN_PLACE: bool = true;
+
     fn new() -> Self {
         let params = Parameters {
             max_isometric_force: start::F_ISO,
@@ -104,6 +151,7 @@ impl Model for MusculotendonUnit {
             length_given: false,
             start_pending: false,
             cache: None,
+            known: None,
         }
     }
 
@@ -125,15 +173,15 @@ impl Model for MusculotendonUnit {
                 match r {
                     vr::F_MT => c.phi_t * p.max_isometric_force,
                     vr::LAMBDA_MT => c.lambda_mt,
-                    vr::LAMBDA_M => c.lambda_m,
+                    vr::LAMBDA_M => c.lambda_m(),
                     vr::LAMBDA_CE => c.lambda_ce,
                     vr::DER_LAMBDA_CE => c.lambda_ce_rate(&p),
                     vr::LAMBDA_SE => c.lambda_se,
-                    vr::LAMBDA_T => c.lambda_t,
+                    vr::LAMBDA_T => c.lambda_t(),
                     vr::PHI_T => c.phi_t,
                     vr::PHI_SE => c.phi_se,
-                    vr::PHI_PE => c.phi_pe,
-                    vr::PHI_CE => c.phi_ce,
+                    vr::PHI_PE => c.phi_pe(),
+                    vr::PHI_CE => c.phi_ce(),
                     vr::V_CE => c.v_ce,
                     vr::EPSILON_T => c.tendon_strain,
                     vr::L_CE => c.lambda_ce * p.optimal_fiber_length,
@@ -147,7 +195,7 @@ impl Model for MusculotendonUnit {
     }
 
     fn set_real(&mut self, r: u32, x: f64) -> Result<(), String> {
-        self.cache = None;
+        // Every arm checks before it assigns, so a refusal changes nothing.
         match r {
             vr::L_MT => {
                 let l = self.check_length(x)?;
@@ -182,6 +230,7 @@ impl Model for MusculotendonUnit {
             }
             _ => return Err(format!("value reference {r} is not settable")),
         }
+        self.cache = None;
         Ok(())
     }
 
@@ -204,10 +253,15 @@ impl Model for MusculotendonUnit {
                 "the derivative {x} of value reference {r} is not finite"
             ));
         }
-        self.cache = None;
         match r {
             vr::L_MT => {
-                self.unit.input.length = self.unit.input.at(self.time);
+                // The configuration now depends on l_MT now, not on its rate: the cache stays
+                // unless re-anchoring the input moved the length (it does not: set_at = time).
+                let length = self.unit.input.at(self.time);
+                if length != self.unit.input.length {
+                    self.cache = None;
+                }
+                self.unit.input.length = length;
                 self.unit.input.set_at = self.time;
                 self.unit.input.rate = x;
                 Ok(())
@@ -235,7 +289,8 @@ impl Model for MusculotendonUnit {
     }
 
     fn do_step(&mut self, t: f64, h: f64) -> Result<Option<String>, StepError> {
-        let report = self.unit.step(t, h).map_err(|e| {
+        let start = self.known_configuration();
+        let (report, end) = self.unit.step(t, h, start).map_err(|e| {
             StepError::Discard(format!(
                 "l_MT = {:.6} m at t = {:.6} s (extrapolated with dl_MT/dt = {} m/s) is below the shortest admissible {:.6} m",
                 e.length,
@@ -244,11 +299,12 @@ impl Model for MusculotendonUnit {
                 self.params().min_mt_length()
             ))
         })?;
-        self.cache = None;
         self.start_pending = false;
         self.time = t + h;
         self.unit.input.length = self.unit.input.at(self.time);
         self.unit.input.set_at = self.time;
+        self.cache = Some(end);
+        self.known = Some((KnownAt::of(&self.unit, self.time), end));
         let entered = report.rupture && !self.in_rupture;
         self.in_rupture = report.rupture;
         Ok(entered.then(|| {
@@ -261,6 +317,8 @@ impl Model for MusculotendonUnit {
 
     fn write_state(&self, w: &mut state::Writer) {
         let u = &self.unit;
+        // The configuration now, if known, so the restored instance continues from it.
+        let known = self.known_configuration();
         for x in [
             u.params.max_isometric_force,
             u.params.optimal_fiber_length,
@@ -276,9 +334,13 @@ impl Model for MusculotendonUnit {
             u.integrator.step_hint,
             self.tolerance,
             self.time,
+            known.map_or(f64::NAN, |c| c.lambda_se),
+            known.map_or(f64::NAN, |c| c.se_exponential),
         ] {
             w.put_f64(x);
         }
+        w.put_i32(u.trials.failures as i32);
+        w.put_i32(u.trials.wait as i32);
         w.put_u8(
             self.initialized as u8
                 | (self.in_rupture as u8) << 1
@@ -288,12 +350,21 @@ impl Model for MusculotendonUnit {
     }
 
     fn read_state(&mut self, r: &mut state::Reader) -> Result<(), String> {
-        let mut x = [0.0; 14];
+        let mut x = [0.0; 16];
         for slot in &mut x {
             *slot = r.get_f64()?;
         }
+        let (failures, wait) = (r.get_i32()?, r.get_i32()?);
         let flags = r.get_u8()?;
+        if !(0..=QuickTrials::MAX_BACKOFF as i32).contains(&failures) || wait < 0 {
+            return Err("the serialized FMU state holds an impossible integrator schedule".into());
+        }
         self.cache = None;
+        self.known = None;
+        self.unit.trials = QuickTrials {
+            failures: failures as u32,
+            wait: wait as u32,
+        };
         let u = &mut self.unit;
         u.params.max_isometric_force = x[0];
         u.params.optimal_fiber_length = x[1];
@@ -316,11 +387,27 @@ impl Model for MusculotendonUnit {
         let finite = x
             .iter()
             .enumerate()
-            .all(|(i, v)| v.is_finite() || i == 9 || i == 11);
+            .all(|(i, v)| v.is_finite() || i == 9 || i == 11 || i >= 14);
         if !finite || x[..4].iter().any(|&v| v <= 0.0) {
             return Err(
                 "the serialized FMU state holds values no MusculotendonUnit can have".into(),
             );
+        }
+        // The cached configuration, rebuilt from its λ_SE without iteration: the same bits.
+        if x[14].is_finite() && x[15].is_finite() {
+            let u = &self.unit;
+            let c = balanced_configuration(
+                &u.params,
+                u.lambda_mt(self.time),
+                u.lambda_ce,
+                x[14],
+                x[15],
+                u.activation,
+            );
+            self.cache = Some(c);
+            if self.initialized {
+                self.known = Some((KnownAt::of(u, self.time), c));
+            }
         }
         Ok(())
     }
