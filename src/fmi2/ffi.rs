@@ -460,7 +460,9 @@ pub unsafe extern "C" fn fmi2GetRealStatus(
                 );
             }
             let (status, t) = s.last_successful_time();
-            *value = t;
+            if status == Status::Ok {
+                *value = t;
+            }
             status
         })
     }
@@ -486,9 +488,12 @@ pub unsafe extern "C" fn fmi2GetBooleanStatus(
                     &format!("status kind {kind}: only fmi2Terminated (3) is a Boolean status"),
                 );
             }
-            // The models never ask to end the simulation: a refused step is a Discard.
-            *value = 0;
-            Status::Ok
+            let status = s.allow_status(F);
+            if status == Status::Ok {
+                // The models never ask to end the simulation: a refused step is a Discard.
+                *value = 0;
+            }
+            status
         })
     }
 }

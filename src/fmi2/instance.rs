@@ -133,6 +133,8 @@ pub trait Slave: Send {
         -> Status;
     fn do_step(&mut self, t: f64, h: f64) -> Status;
     fn last_successful_time(&mut self) -> (Status, f64);
+    /// fmi2Get*Status is allowed after initialization only (FMI 2.0, section 4.2.4).
+    fn allow_status(&mut self, function: &str) -> Status;
     fn get_state(&mut self) -> Result<Box<dyn Any + Send>, Status>;
     fn set_state(&mut self, state: &(dyn Any + Send)) -> Status;
     fn update_state(&mut self, state: &mut (dyn Any + Send)) -> Status;
@@ -264,6 +266,20 @@ impl<M: Model> Instance<M> {
                     return Err(self.fail(Status::Error, function, &why));
                 }
             }
+            if self.phase == Phase::StepComplete {
+                if let Some(bad) = Self::non_finite_output(&mut candidate) {
+                    let set: Vec<String> = vr
+                        .iter()
+                        .zip(values)
+                        .map(|(&r, x)| match M::info().variable(r, kind) {
+                            Some(v) => format!("{} = {x:?}", v.name),
+                            None => format!("{r} = {x:?}"),
+                        })
+                        .collect();
+                    let why = format!("{} would make {bad}", set.join(", "));
+                    return Err(self.fail(Status::Error, function, &why));
+                }
+            }
             self.model = candidate;
             Ok(())
         })();
@@ -290,6 +306,22 @@ impl<M: Model> Instance<M> {
             Ok(())
         })();
         r.err().unwrap_or(Status::Ok)
+    }
+
+    /// The first Real output or local of `model` that is not finite, as "name = value".
+    /// No call returns fmi2OK with such a value readable: the transition that would make it
+    /// is refused instead (a last line of defence behind each model's own input checks).
+    fn non_finite_output(model: &mut M) -> Option<String> {
+        M::info()
+            .variables
+            .iter()
+            .filter(|v| {
+                v.kind == Kind::Real && matches!(v.causality, Causality::Output | Causality::Local)
+            })
+            .find_map(|v| {
+                let x = model.get_real(v.vr);
+                (!x.is_finite()).then(|| format!("{} = {x}", v.name))
+            })
     }
 
     fn check_order(&mut self, function: &str, order: &[i32]) -> Result<(), Status> {
@@ -404,7 +436,13 @@ impl<M: Model> Slave for Instance<M> {
             return s;
         }
         let mut candidate = self.model.clone();
-        match candidate.exit_initialization(self.time) {
+        let exited = candidate.exit_initialization(self.time).and_then(|()| {
+            match Self::non_finite_output(&mut candidate) {
+                Some(bad) => Err(format!("the start values and parameters give {bad}")),
+                None => Ok(()),
+            }
+        });
+        match exited {
             Ok(()) => {
                 self.model = candidate;
                 self.phase = Phase::StepComplete;
@@ -561,7 +599,15 @@ impl<M: Model> Slave for Instance<M> {
             return self.fail(Status::Error, F, &why);
         }
         let mut candidate = self.model.clone();
-        match candidate.do_step(self.time, h) {
+        let stepped = candidate.do_step(self.time, h).and_then(|warning| {
+            match Self::non_finite_output(&mut candidate) {
+                Some(bad) => Err(StepError::Discard(format!(
+                    "the step from t = {t} s over {h} s would end with {bad}"
+                ))),
+                None => Ok(warning),
+            }
+        });
+        match stepped {
             Ok(warning) => {
                 self.model = candidate;
                 self.time = t + h;
@@ -580,7 +626,18 @@ impl<M: Model> Slave for Instance<M> {
     }
 
     fn last_successful_time(&mut self) -> (Status, f64) {
-        (Status::Ok, self.last_successful_time)
+        match self.allow_status("fmi2GetRealStatus") {
+            Status::Ok => (Status::Ok, self.last_successful_time),
+            s => (s, f64::NAN),
+        }
+    }
+
+    fn allow_status(&mut self, function: &str) -> Status {
+        const STATUS_PHASES: [Phase; 3] =
+            [Phase::StepComplete, Phase::StepFailed, Phase::Terminated];
+        self.allow(function, &STATUS_PHASES)
+            .err()
+            .unwrap_or(Status::Ok)
     }
 
     fn get_state(&mut self) -> Result<Box<dyn Any + Send>, Status> {
@@ -635,6 +692,11 @@ impl<M: Model> Slave for Instance<M> {
             let mut model = M::new();
             model.read_state(&mut r)?;
             r.end()?;
+            if !matches!(phase, Phase::Instantiated | Phase::InitializationMode) {
+                if let Some(bad) = Self::non_finite_output(&mut model) {
+                    return Err(format!("the serialized FMU state gives {bad}"));
+                }
+            }
             Ok::<_, String>(Snapshot { model, phase, time })
         })();
         match parsed {

@@ -1,0 +1,432 @@
+//! A small FMI 2.0 master on the C ABI of this library, for the hostile-caller tests.
+//!
+//! It calls the `extern "C"` exports directly (the crate is also an rlib) with raw pointers,
+//! exactly as a C master would after dlopen: every argument crosses the same ABI. The logger
+//! callback records each message per instance, so a test can assert what the FMU said.
+#![allow(dead_code)]
+
+use dropjump_fmu::fmi2::ffi::*;
+use dropjump_fmu::fmi2::instance::Model;
+use dropjump_fmu::fmi2::variables::{Causality, Kind, ModelInfo, Variable};
+use dropjump_fmu::fmu::{FootShank, MusculotendonUnit};
+use std::ffi::{c_char, c_int, c_uint, c_void, CStr, CString};
+use std::ptr::{null, null_mut};
+use std::sync::Mutex;
+
+pub const OK: i32 = 0;
+pub const WARNING: i32 = 1;
+pub const DISCARD: i32 = 2;
+pub const ERROR: i32 = 3;
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Which {
+    Mtu,
+    Leg,
+}
+
+pub const BOTH: [Which; 2] = [Which::Mtu, Which::Leg];
+
+impl Which {
+    pub fn info(self) -> &'static ModelInfo {
+        match self {
+            Which::Mtu => MusculotendonUnit::info(),
+            Which::Leg => FootShank::info(),
+        }
+    }
+    pub fn name(self) -> &'static str {
+        match self {
+            Which::Mtu => "mtu",
+            Which::Leg => "leg",
+        }
+    }
+    pub fn parse(s: &str) -> Which {
+        match s {
+            "mtu" => Which::Mtu,
+            "leg" => Which::Leg,
+            _ => panic!("unknown model {s}"),
+        }
+    }
+    pub fn other(self) -> Which {
+        match self {
+            Which::Mtu => Which::Leg,
+            Which::Leg => Which::Mtu,
+        }
+    }
+    pub fn vr(self, name: &str) -> u32 {
+        self.info()
+            .by_name(name)
+            .unwrap_or_else(|| panic!("{name}"))
+            .vr
+    }
+    pub fn reals(self) -> Vec<&'static Variable> {
+        self.info()
+            .variables
+            .iter()
+            .filter(|v| v.kind == Kind::Real)
+            .collect()
+    }
+    pub fn real_vrs(self) -> Vec<u32> {
+        self.reals().iter().map(|v| v.vr).collect()
+    }
+    pub fn outputs(self) -> Vec<&'static Variable> {
+        self.reals()
+            .into_iter()
+            .filter(|v| v.causality == Causality::Output)
+            .collect()
+    }
+    /// The `min` attribute of a variable in the model description, if it has one.
+    pub fn min(self, name: &str) -> Option<f64> {
+        let xml = self.info().model_description;
+        let at = xml.find(&format!("name=\"{name}\""))?;
+        let end = at + xml[at..].find("</ScalarVariable>")?;
+        let var = &xml[at..end];
+        let m = var.find(" min=\"")? + 6;
+        var[m..m + var[m..].find('"')?].parse().ok()
+    }
+    /// The input a test drives: l_MT or F_MT.
+    pub fn input(self) -> u32 {
+        match self {
+            Which::Mtu => self.vr("l_MT"),
+            Which::Leg => self.vr("F_MT"),
+        }
+    }
+}
+
+/// One logged message: status, category, message.
+pub type Entry = (i32, String, String);
+
+pub struct LogBook {
+    entries: Mutex<Vec<Entry>>,
+    /// Set when the FMU called the logger with a format other than "%s".
+    bad_format: Mutex<Option<String>>,
+}
+
+impl LogBook {
+    pub fn entries(&self) -> Vec<Entry> {
+        self.entries.lock().unwrap().clone()
+    }
+}
+
+// The FMU always calls the (variadic) logger as logger(env, name, status, category, "%s", msg).
+// Rust cannot define a variadic function on stable, so this one takes the one string argument
+// by name; on the C ABIs this library supports (x86-64 SysV, AArch64 Linux) a variadic call
+// passes its sixth argument exactly where a non-variadic callee reads it.
+unsafe extern "C" fn record(
+    env: *mut c_void,
+    _name: *const c_char,
+    status: c_int,
+    category: *const c_char,
+    format: *const c_char,
+    message: *const c_char,
+) {
+    let book = unsafe { &*(env as *const LogBook) };
+    let s = |p: *const c_char| {
+        if p.is_null() {
+            String::new()
+        } else {
+            unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned()
+        }
+    };
+    let format = s(format);
+    if format != "%s" {
+        *book.bad_format.lock().unwrap() = Some(format.clone());
+    }
+    let message = if format == "%s" { s(message) } else { format };
+    book.entries
+        .lock()
+        .unwrap()
+        .push((status, s(category), message));
+}
+
+pub fn callbacks(book: *const LogBook) -> CallbackFunctions {
+    type Recorder = unsafe extern "C" fn(
+        *mut c_void,
+        *const c_char,
+        c_int,
+        *const c_char,
+        *const c_char,
+        *const c_char,
+    );
+    let mut cb = CallbackFunctions {
+        logger: None,
+        allocate_memory: None,
+        free_memory: None,
+        step_finished: None,
+        component_environment: book as *mut c_void,
+    };
+    // SAFETY: see `record`: a non-variadic callee of the one argument the FMU passes.
+    cb.logger = Some(unsafe { std::mem::transmute::<Recorder, _>(record as Recorder) });
+    cb
+}
+
+/// An FMU instance with its own log.
+pub struct Fmu {
+    pub c: Fmi2Component,
+    pub which: Which,
+    pub book: Box<LogBook>,
+    pub time: f64,
+}
+
+pub fn new_book() -> Box<LogBook> {
+    Box::new(LogBook {
+        entries: Mutex::new(Vec::new()),
+        bad_format: Mutex::new(None),
+    })
+}
+
+/// fmi2Instantiate with every argument under the test's control.
+pub fn instantiate_raw(
+    name: Option<&str>,
+    fmu_type: c_int,
+    guid: Option<&str>,
+    functions: Option<&CallbackFunctions>,
+) -> Fmi2Component {
+    let name = name.map(|s| CString::new(s).unwrap());
+    let guid = guid.map(|s| CString::new(s).unwrap());
+    unsafe {
+        fmi2Instantiate(
+            name.as_ref().map_or(null(), |s| s.as_ptr()),
+            fmu_type,
+            guid.as_ref().map_or(null(), |s| s.as_ptr()),
+            null(),
+            functions.map_or(null(), |f| f as *const _),
+            0,
+            1,
+        )
+    }
+}
+
+impl Fmu {
+    pub fn new(which: Which) -> Fmu {
+        let book = new_book();
+        let cb = callbacks(&*book);
+        let c = instantiate_raw(Some(which.name()), 1, Some(which.info().guid), Some(&cb));
+        assert!(!c.is_null(), "fmi2Instantiate of {which:?} returned NULL");
+        Fmu {
+            c,
+            which,
+            book,
+            time: 0.0,
+        }
+    }
+
+    // --- the log
+
+    pub fn log(&self) -> Vec<Entry> {
+        self.book.entries.lock().unwrap().clone()
+    }
+    pub fn clear_log(&self) {
+        self.book.entries.lock().unwrap().clear();
+    }
+    pub fn bad_format(&self) -> Option<String> {
+        self.book.bad_format.lock().unwrap().clone()
+    }
+    /// Asserts an fmi2Error message containing every word was logged since the last clear.
+    pub fn assert_logged(&self, words: &[&str]) {
+        let log = self.log();
+        assert!(
+            log.iter()
+                .any(|(s, _, m)| *s == ERROR && words.iter().all(|w| m.contains(w))),
+            "no Error message naming {words:?} in the log {log:?}"
+        );
+    }
+
+    // --- calls, each returning the fmi2Status
+
+    pub fn setup(&self, start: f64) -> i32 {
+        unsafe { fmi2SetupExperiment(self.c, 0, 0.0, start, 0, 0.0) }
+    }
+    pub fn enter(&self) -> i32 {
+        unsafe { fmi2EnterInitializationMode(self.c) }
+    }
+    pub fn exit(&self) -> i32 {
+        unsafe { fmi2ExitInitializationMode(self.c) }
+    }
+    pub fn terminate(&self) -> i32 {
+        unsafe { fmi2Terminate(self.c) }
+    }
+    pub fn reset(&mut self) -> i32 {
+        self.time = 0.0;
+        unsafe { fmi2Reset(self.c) }
+    }
+    pub fn set_real(&self, vr: &[u32], v: &[f64]) -> i32 {
+        assert_eq!(vr.len(), v.len());
+        unsafe { fmi2SetReal(self.c, vr.as_ptr(), vr.len(), v.as_ptr()) }
+    }
+    pub fn get_real(&self, vr: &[u32]) -> (i32, Vec<f64>) {
+        let mut out = vec![f64::from_bits(0x7ff8_dead_beef_0001); vr.len()];
+        let s = unsafe { fmi2GetReal(self.c, vr.as_ptr(), vr.len(), out.as_mut_ptr()) };
+        (s, out)
+    }
+    pub fn set_integer(&self, vr: &[u32], v: &[i32]) -> i32 {
+        unsafe { fmi2SetInteger(self.c, vr.as_ptr(), vr.len(), v.as_ptr()) }
+    }
+    pub fn get_integer(&self, vr: &[u32]) -> (i32, Vec<i32>) {
+        let mut out = vec![-12345; vr.len()];
+        let s = unsafe { fmi2GetInteger(self.c, vr.as_ptr(), vr.len(), out.as_mut_ptr()) };
+        (s, out)
+    }
+    pub fn set_derivative(&self, vr: u32, v: f64) -> i32 {
+        unsafe { fmi2SetRealInputDerivatives(self.c, &vr, 1, &1, &v) }
+    }
+    pub fn output_derivative(&self, vr: u32) -> (i32, f64) {
+        let mut d = f64::NAN;
+        let s = unsafe { fmi2GetRealOutputDerivatives(self.c, &vr, 1, &1, &mut d) };
+        (s, d)
+    }
+    pub fn do_step(&mut self, h: f64) -> i32 {
+        let s = unsafe { fmi2DoStep(self.c, self.time, h, 1) };
+        if s <= WARNING {
+            self.time += h;
+        }
+        s
+    }
+    pub fn get_state(&self) -> (i32, Fmi2FmuState) {
+        let mut st: Fmi2FmuState = null_mut();
+        let s = unsafe { fmi2GetFMUstate(self.c, &mut st) };
+        (s, st)
+    }
+    pub fn set_state(&self, st: Fmi2FmuState) -> i32 {
+        unsafe { fmi2SetFMUstate(self.c, st) }
+    }
+    pub fn free_state(&self, mut st: Fmi2FmuState) -> i32 {
+        unsafe { fmi2FreeFMUstate(self.c, &mut st) }
+    }
+    pub fn serialize(&self, st: Fmi2FmuState) -> Result<Vec<u8>, i32> {
+        let mut n = 0usize;
+        let s = unsafe { fmi2SerializedFMUstateSize(self.c, st, &mut n) };
+        if s != OK {
+            return Err(s);
+        }
+        let mut bytes = vec![0u8; n];
+        let s = unsafe { fmi2SerializeFMUstate(self.c, st, bytes.as_mut_ptr() as *mut c_char, n) };
+        if s != OK {
+            return Err(s);
+        }
+        Ok(bytes)
+    }
+    pub fn deserialize(&self, bytes: &[u8]) -> (i32, Fmi2FmuState) {
+        let mut st: Fmi2FmuState = null_mut();
+        let s = unsafe {
+            fmi2DeSerializeFMUstate(
+                self.c,
+                bytes.as_ptr() as *const c_char,
+                bytes.len(),
+                &mut st,
+            )
+        };
+        (s, st)
+    }
+
+    // --- composite helpers
+
+    /// The whole instance as bytes: its serialized FMU state (None where it cannot be taken).
+    pub fn snapshot_bytes(&self) -> Option<Vec<u8>> {
+        let (s, st) = self.get_state();
+        if s != OK {
+            return None;
+        }
+        let b = self.serialize(st).ok();
+        self.free_state(st);
+        b
+    }
+
+    /// Every Real variable, as bits (None where fmi2GetReal is refused).
+    pub fn reals_bits(&self) -> Option<Vec<u64>> {
+        let (s, v) = self.get_real(&self.which.real_vrs());
+        (s == OK).then(|| v.iter().map(|x| x.to_bits()).collect())
+    }
+
+    /// Everything a master can observe without changing the instance.
+    /// Reals are read first: in initialization mode the MT unit's first read settles its CE at
+    /// the isometric equilibrium of the inputs, which the serialized state then holds (see the
+    /// hostile case reading/mtu/init/state_unchanged).
+    pub fn observe(&self) -> (Option<Vec<u8>>, Option<Vec<u64>>) {
+        let reals = self.reals_bits();
+        (self.snapshot_bytes(), reals)
+    }
+
+    /// setupExperiment, enter and exit initialization at the default start values.
+    pub fn init(&mut self) {
+        assert_eq!(self.setup(0.0), OK, "{:?}", self.log());
+        assert_eq!(self.enter(), OK, "{:?}", self.log());
+        if self.which == Which::Leg {
+            assert_eq!(self.set_real(&[self.which.input()], &[3000.0]), OK);
+        }
+        assert_eq!(self.exit(), OK, "{:?}", self.log());
+        self.time = 0.0;
+    }
+
+    /// A short standard run from a fresh or reset instance: every Real after each step, as bits.
+    pub fn standard_run(&mut self, steps: usize) -> Vec<Vec<u64>> {
+        self.init();
+        let mut out = vec![self.reals_bits().expect("readable")];
+        for _ in 0..steps {
+            assert_eq!(self.do_step(1e-3), OK, "{:?}", self.log());
+            out.push(self.reals_bits().expect("readable"));
+        }
+        out
+    }
+
+    /// The instance works after fmi2Reset exactly like a new one.
+    pub fn assert_usable_after_reset(&mut self) {
+        assert_eq!(self.reset(), OK, "fmi2Reset: {:?}", self.log());
+        let mine = self.standard_run(5);
+        let mut fresh = Fmu::new(self.which);
+        assert!(
+            mine == fresh.standard_run(5),
+            "after fmi2Reset the run differs from a fresh instance's"
+        );
+    }
+}
+
+impl Drop for Fmu {
+    fn drop(&mut self) {
+        unsafe { fmi2FreeInstance(self.c) };
+    }
+}
+
+/// FNV-1a 64, the checksum of the serialized state format (src/fmi2/state.rs), so a test can
+/// build blobs that pass the checksum and must be refused for what they hold.
+pub fn fnv1a(bytes: &[u8]) -> u64 {
+    bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, &b| {
+        (h ^ b as u64).wrapping_mul(0x0100_0000_01b3)
+    })
+}
+
+/// Re-signs a blob after editing: replaces its last 8 bytes by the checksum of the rest.
+pub fn reseal(blob: &mut [u8]) {
+    let n = blob.len();
+    let sum = fnv1a(&blob[..n - 8]);
+    blob[n - 8..].copy_from_slice(&sum.to_le_bytes());
+}
+
+/// Where the payload of a serialized state starts (after magic, version, identifier, GUID
+/// and payload length); its first byte is the instance's phase.
+pub fn payload_offset(which: Which) -> usize {
+    let info = which.info();
+    6 + 2 + 2 + info.identifier.len() + 2 + info.guid.len() + 4
+}
+
+/// A tiny deterministic PRNG (xorshift64*), so tests need no crate for randomness.
+#[derive(Clone)]
+pub struct Rng(pub u64);
+
+impl Rng {
+    pub fn next(&mut self) -> u64 {
+        self.0 ^= self.0 >> 12;
+        self.0 ^= self.0 << 25;
+        self.0 ^= self.0 >> 27;
+        self.0.wrapping_mul(0x2545_f491_4f6c_dd1d)
+    }
+    pub fn below(&mut self, n: usize) -> usize {
+        (self.next() % n as u64) as usize
+    }
+    pub fn unit(&mut self) -> f64 {
+        (self.next() >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
+pub fn vr_ptr(v: &[c_uint]) -> *const c_uint {
+    v.as_ptr()
+}
