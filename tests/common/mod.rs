@@ -430,3 +430,46 @@ impl Rng {
 pub fn vr_ptr(v: &[c_uint]) -> *const c_uint {
     v.as_ptr()
 }
+
+/// A smooth input for either FMU at time t, with its derivative: a 5 Hz sine in l_MT around
+/// the start length, or in F_MT around 3000 N.
+pub fn sine_input(which: Which, t: f64) -> (f64, f64) {
+    let w = 2.0 * std::f64::consts::PI * 5.0;
+    match which {
+        Which::Mtu => (0.3028 + 0.01 * (w * t).sin(), 0.01 * w * (w * t).cos()),
+        Which::Leg => (3000.0 + 1000.0 * (w * t).sin(), 1000.0 * w * (w * t).cos()),
+    }
+}
+
+impl Fmu {
+    /// Sets the sine input at the current time, steps, and records every Real after each step.
+    pub fn run_sine(&mut self, steps: usize, h: f64) -> Vec<Vec<u64>> {
+        let input = self.which.input();
+        (0..steps)
+            .map(|_| {
+                let (x, dx) = sine_input(self.which, self.time);
+                assert_eq!(self.set_real(&[input], &[x]), OK, "{:?}", self.log());
+                assert_eq!(self.set_derivative(input, dx), OK, "{:?}", self.log());
+                let s = self.do_step(h);
+                assert!(
+                    s <= WARNING,
+                    "step to {}: {s} {:?}",
+                    self.time + h,
+                    self.log()
+                );
+                self.reals_bits().unwrap()
+            })
+            .collect()
+    }
+}
+
+impl Fmu {
+    /// From initialization mode: the input at its start value, then exit.
+    pub fn init_from_initialization_mode(&mut self) {
+        if self.which == Which::Leg {
+            assert_eq!(self.set_real(&[self.which.input()], &[3000.0]), OK);
+        }
+        assert_eq!(self.exit(), OK, "{:?}", self.log());
+        self.time = 0.0;
+    }
+}

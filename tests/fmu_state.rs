@@ -1,0 +1,193 @@
+//! FMU states through the C ABI, for both FMUs: a state taken with fmi2GetFMUstate, or
+//! serialized and deserialized (in the same or another instance), replays the rest of a run
+//! bit for bit; so does the coupled drop jump with both states restored.
+
+mod common;
+
+use common::*;
+use dropjump_fmu::fmi2::ffi::*;
+use std::ptr::null_mut;
+
+const H: f64 = 1e-3;
+
+fn started(which: Which) -> Fmu {
+    let mut f = Fmu::new(which);
+    f.init();
+    f.run_sine(40, H);
+    f
+}
+
+#[test]
+fn a_restored_state_replays_the_rest_of_the_run_bit_for_bit() {
+    for which in BOTH {
+        let mut f = started(which);
+        let (s, st) = f.get_state();
+        assert_eq!(s, OK);
+        let t = f.time;
+        let original = f.run_sine(80, H);
+        assert_eq!(f.set_state(st), OK);
+        f.time = t;
+        assert!(f.run_sine(80, H) == original, "{which:?}: replay differs");
+        // Once more from the same state: restoring does not consume it.
+        assert_eq!(f.set_state(st), OK);
+        f.time = t;
+        assert!(
+            f.run_sine(80, H) == original,
+            "{which:?}: second replay differs"
+        );
+        assert_eq!(f.free_state(st), OK);
+    }
+}
+
+#[test]
+fn a_deserialized_state_replays_in_the_same_and_in_a_new_instance() {
+    for which in BOTH {
+        let mut f = started(which);
+        let blob = f.snapshot_bytes().unwrap();
+        let t = f.time;
+        let original = f.run_sine(80, H);
+        // The same instance.
+        let (s, st) = f.deserialize(&blob);
+        assert_eq!(s, OK, "{:?}", f.log());
+        assert_eq!(f.set_state(st), OK);
+        f.free_state(st);
+        f.time = t;
+        assert!(
+            f.run_sine(80, H) == original,
+            "{which:?}: replay after deserialize differs"
+        );
+        // A new instance, never initialized: the state carries the phase and the time.
+        let mut g = Fmu::new(which);
+        let (s, st) = g.deserialize(&blob);
+        assert_eq!(s, OK, "{:?}", g.log());
+        assert_eq!(g.set_state(st), OK);
+        g.free_state(st);
+        g.time = t;
+        assert!(
+            g.run_sine(80, H) == original,
+            "{which:?}: replay in a new instance differs"
+        );
+        // Serializing the restored state gives the same bytes.
+        let (_, st) = g.deserialize(&blob);
+        assert_eq!(
+            g.serialize(st).unwrap(),
+            blob,
+            "{which:?}: serialization is not stable"
+        );
+        g.free_state(st);
+    }
+}
+
+#[test]
+fn a_state_can_be_updated_in_place_and_freed_once() {
+    for which in BOTH {
+        let mut f = started(which);
+        let (_, mut st) = f.get_state();
+        f.run_sine(10, H);
+        let now = f.snapshot_bytes().unwrap();
+        // fmi2GetFMUstate with a state already there overwrites it (FMI 2.0, 2.1.8).
+        assert_eq!(unsafe { fmi2GetFMUstate(f.c, &mut st) }, OK);
+        assert_eq!(f.serialize(st).unwrap(), now);
+        assert_eq!(unsafe { fmi2FreeFMUstate(f.c, &mut st) }, OK);
+        assert!(st.is_null(), "fmi2FreeFMUstate leaves the pointer NULL");
+        // Freeing NULL, or a pointer to NULL, is harmless.
+        assert_eq!(unsafe { fmi2FreeFMUstate(f.c, &mut st) }, OK);
+        assert_eq!(unsafe { fmi2FreeFMUstate(f.c, null_mut()) }, OK);
+    }
+}
+
+#[test]
+fn states_from_before_initialization_restore_the_phase() {
+    for which in BOTH {
+        let mut f = Fmu::new(which);
+        let (_, instantiated) = f.get_state();
+        assert_eq!(f.setup(0.0), OK);
+        assert_eq!(f.enter(), OK);
+        let (_, initializing) = f.get_state();
+        f.init_from_initialization_mode();
+        let reference = f.run_sine(20, H);
+        // Back to initialization mode: exit and run again.
+        assert_eq!(f.set_state(initializing), OK);
+        f.init_from_initialization_mode();
+        assert!(
+            f.run_sine(20, H) == reference,
+            "{which:?}: from initialization mode"
+        );
+        // Back to instantiated: the whole life cycle again.
+        assert_eq!(f.set_state(instantiated), OK);
+        assert_eq!(
+            f.do_step(H),
+            ERROR,
+            "a restored instantiated state cannot step"
+        );
+        f.init();
+        assert!(
+            f.run_sine(20, H) == reference,
+            "{which:?}: from instantiated"
+        );
+        f.free_state(instantiated);
+        f.free_state(initializing);
+    }
+}
+
+/// The coupled drop jump of benches/fmi.rs, recording both FMUs' Reals after every step.
+fn drop_jump(leg: &mut Fmu, mus: &mut Fmu, steps: usize) -> Vec<(Vec<u64>, Vec<u64>)> {
+    let (l_leg, v_leg, f_leg) = (
+        leg.which.vr("l_MT"),
+        leg.which.vr("v_MT"),
+        leg.which.input(),
+    );
+    let (l_mus, f_mus) = (mus.which.input(), mus.which.vr("F_MT"));
+    let mut out = Vec::new();
+    for _ in 0..steps {
+        let (_, lv) = leg.get_real(&[l_leg, v_leg]);
+        assert_eq!(mus.set_real(&[l_mus], &[lv[0]]), OK);
+        assert_eq!(mus.set_derivative(l_mus, lv[1]), OK);
+        let (_, f) = mus.get_real(&[f_mus]);
+        let (_, df) = mus.output_derivative(f_mus);
+        assert_eq!(leg.set_real(&[f_leg], &[f[0]]), OK);
+        assert_eq!(leg.set_derivative(f_leg, df), OK);
+        assert!(leg.do_step(1e-4) <= WARNING, "{:?}", leg.log());
+        assert!(mus.do_step(1e-4) <= WARNING, "{:?}", mus.log());
+        out.push((leg.reals_bits().unwrap(), mus.reals_bits().unwrap()));
+    }
+    out
+}
+
+pub fn coupled_start() -> (Fmu, Fmu) {
+    let mut leg = Fmu::new(Which::Leg);
+    let mut mus = Fmu::new(Which::Mtu);
+    for f in [&mut leg, &mut mus] {
+        assert_eq!(f.setup(0.0), OK);
+        assert_eq!(f.enter(), OK);
+    }
+    let (_, lv) = leg.get_real(&[leg.which.vr("l_MT"), leg.which.vr("v_MT")]);
+    mus.set_real(&[mus.which.input()], &[lv[0]]);
+    mus.set_derivative(mus.which.input(), lv[1]);
+    assert_eq!(mus.exit(), OK);
+    let (_, f) = mus.get_real(&[mus.which.vr("F_MT")]);
+    leg.set_real(&[leg.which.input()], &[f[0]]);
+    assert_eq!(leg.exit(), OK);
+    (leg, mus)
+}
+
+#[test]
+fn the_coupled_drop_jump_replays_bit_for_bit_from_both_states() {
+    let (mut leg, mut mus) = coupled_start();
+    drop_jump(&mut leg, &mut mus, 500);
+    let (leg_blob, mus_blob) = (leg.snapshot_bytes().unwrap(), mus.snapshot_bytes().unwrap());
+    let t = leg.time;
+    let original = drop_jump(&mut leg, &mut mus, 1700);
+    // Restore both into new instances from the serialized states.
+    let (mut leg2, mut mus2) = (Fmu::new(Which::Leg), Fmu::new(Which::Mtu));
+    for (f, blob) in [(&mut leg2, &leg_blob), (&mut mus2, &mus_blob)] {
+        let (s, st) = f.deserialize(blob);
+        assert_eq!(s, OK);
+        assert_eq!(f.set_state(st), OK);
+        f.free_state(st);
+        f.time = t;
+    }
+    let replay = drop_jump(&mut leg2, &mut mus2, 1700);
+    let first = replay.iter().zip(&original).position(|(a, b)| a != b);
+    assert_eq!(first, None, "the replay differs from step {first:?} on");
+}
