@@ -118,7 +118,10 @@ fn main() {
     }
     if let Some(limit) = limit {
         for (what, g) in growth {
-            assert!(g <= limit, "{what}: VmRSS grew by {g} kB (limit {limit} kB)");
+            assert!(
+                g <= limit,
+                "{what}: VmRSS grew by {g} kB (limit {limit} kB)"
+            );
         }
         println!("VmRSS growth within {limit} kB");
     }

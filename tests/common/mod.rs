@@ -5,6 +5,8 @@
 //! callback records each message per instance, so a test can assert what the FMU said.
 #![allow(dead_code)]
 
+pub mod fuzz;
+
 use dropjump_fmu::fmi2::ffi::*;
 use dropjump_fmu::fmi2::instance::Model;
 use dropjump_fmu::fmi2::variables::{Causality, Kind, ModelInfo, Variable};
