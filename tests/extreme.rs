@@ -110,7 +110,7 @@ fn assert_leg_in_geometry(f: &Fmu, when: &str) {
 }
 
 fn mtu_at(l_mt: f64, activation: f64) -> (Fmu, i32) {
-    let mut f = Fmu::new(Which::Mtu);
+    let f = Fmu::new(Which::Mtu);
     assert_eq!(f.setup(0.0), OK);
     assert_eq!(f.enter(), OK);
     let vr = [f.which.vr("l_MT"), f.which.vr("activation")];
@@ -147,7 +147,7 @@ fn mt_unit_just_above_its_shortest_length() {
         f.assert_logged(&["no isometric start"]);
     }
     // Just below: refused when set, naming the length.
-    let mut f = Fmu::new(Which::Mtu);
+    let f = Fmu::new(Which::Mtu);
     f.setup(0.0);
     f.enter();
     assert_eq!(
