@@ -51,6 +51,22 @@ pub trait Model: Clone + Send + 'static {
     fn do_step(&mut self, t: f64, h: f64) -> Result<Option<String>, StepError>;
     fn write_state(&self, out: &mut state::Writer);
     fn read_state(&mut self, input: &mut state::Reader) -> Result<(), String>;
+    /// The first Real output or local that is not finite, as "name = value". The layer refuses
+    /// every transition that would make one readable (exiting initialization, a step, setting
+    /// an input in step mode, deserializing): a last line of defence behind each model's own
+    /// checks. The default reads each one through `get_real`; a model may answer faster.
+    fn non_finite_output(&mut self) -> Option<String> {
+        Self::info()
+            .variables
+            .iter()
+            .filter(|v| {
+                v.kind == Kind::Real && matches!(v.causality, Causality::Output | Causality::Local)
+            })
+            .find_map(|v| {
+                let x = self.get_real(v.vr);
+                (!x.is_finite()).then(|| format!("{} = {x}", v.name))
+            })
+    }
 }
 
 /// The log categories of every model description of this project.
@@ -267,7 +283,7 @@ impl<M: Model> Instance<M> {
                 }
             }
             if self.phase == Phase::StepComplete {
-                if let Some(bad) = Self::non_finite_output(&mut candidate) {
+                if let Some(bad) = candidate.non_finite_output() {
                     let set: Vec<String> = vr
                         .iter()
                         .zip(values)
@@ -306,22 +322,6 @@ impl<M: Model> Instance<M> {
             Ok(())
         })();
         r.err().unwrap_or(Status::Ok)
-    }
-
-    /// The first Real output or local of `model` that is not finite, as "name = value".
-    /// No call returns fmi2OK with such a value readable: the transition that would make it
-    /// is refused instead (a last line of defence behind each model's own input checks).
-    fn non_finite_output(model: &mut M) -> Option<String> {
-        M::info()
-            .variables
-            .iter()
-            .filter(|v| {
-                v.kind == Kind::Real && matches!(v.causality, Causality::Output | Causality::Local)
-            })
-            .find_map(|v| {
-                let x = model.get_real(v.vr);
-                (!x.is_finite()).then(|| format!("{} = {x}", v.name))
-            })
     }
 
     fn check_order(&mut self, function: &str, order: &[i32]) -> Result<(), Status> {
@@ -437,7 +437,7 @@ impl<M: Model> Slave for Instance<M> {
         }
         let mut candidate = self.model.clone();
         let exited = candidate.exit_initialization(self.time).and_then(|()| {
-            match Self::non_finite_output(&mut candidate) {
+            match candidate.non_finite_output() {
                 Some(bad) => Err(format!("the start values and parameters give {bad}")),
                 None => Ok(()),
             }
@@ -600,7 +600,7 @@ impl<M: Model> Slave for Instance<M> {
         }
         let mut candidate = self.model.clone();
         let stepped = candidate.do_step(self.time, h).and_then(|warning| {
-            match Self::non_finite_output(&mut candidate) {
+            match candidate.non_finite_output() {
                 Some(bad) => Err(StepError::Discard(format!(
                     "the step from t = {t} s over {h} s would end with {bad}"
                 ))),
@@ -693,7 +693,7 @@ impl<M: Model> Slave for Instance<M> {
             model.read_state(&mut r)?;
             r.end()?;
             if !matches!(phase, Phase::Instantiated | Phase::InitializationMode) {
-                if let Some(bad) = Self::non_finite_output(&mut model) {
+                if let Some(bad) = model.non_finite_output() {
                     return Err(format!("the serialized FMU state gives {bad}"));
                 }
             }
