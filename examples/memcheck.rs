@@ -7,7 +7,8 @@
 //! Run under valgrind by scripts/memcheck.sh:
 //!     valgrind --leak-check=full --error-exitcode=1 target/release/examples/memcheck 10000 1000000
 //! With `--max-rss-growth-kb N` it fails if VmRSS grew by more than N kB over either phase
-//! after its first tenth (meaningful without valgrind).
+//! after its first tenth (meaningful without valgrind). `--leak-one-state` leaves one FMU
+//! state unfreed, to see valgrind fail.
 
 #[path = "../tests/common/mod.rs"]
 mod common;
@@ -115,6 +116,12 @@ fn main() {
             t0.elapsed().as_secs_f64()
         );
         growth.push((which.info().identifier, end.saturating_sub(warm)));
+    }
+    if args.iter().any(|a| a == "--leak-one-state") {
+        // To see the check fail: a state the master never frees is a leak valgrind reports.
+        let f = Fmu::new(Which::Mtu);
+        let (_, st) = f.get_state();
+        std::hint::black_box(st);
     }
     if let Some(limit) = limit {
         for (what, g) in growth {
