@@ -5,10 +5,11 @@
 //!     cargo run --release --example fuzz_calls -- fuzz/crashes/FILE      # replays inputs
 //!
 //! It starts from the corpus in fuzz/corpus, mutates its inputs (bit flips, byte changes,
-//! insertions, deletions, splices) and keeps, in memory, each input that reaches a new
-//! (model, call, status) triple; `--save` writes those to fuzz/corpus. An input that breaks a
-//! property is written to fuzz/crashes/ and the run fails. Each input is written to
-//! target/fuzz-current-input before it runs, so an abort leaves it behind.
+//! insertions, deletions, splices, repeats) and keeps, in memory, each input that reaches a
+//! new (model, call, status, phase, detail) combination; `--save` writes those to
+//! fuzz/corpus. An input that breaks a property is written to fuzz/crashes/ and the run
+//! fails. Each input is written to target/fuzz-current-input before it runs, so an abort
+//! leaves it behind.
 
 #[path = "../tests/common/mod.rs"]
 mod common;
@@ -172,7 +173,7 @@ fn main() {
     let _ = std::fs::remove_file(&current);
     println!(
         "fuzz_calls (seed {seed}): {executions} inputs ({:.0}/s, {:.0} bytes on average) in {:.0} s, \
-         no property broken; corpus {initial} -> {} inputs, {} (model, call, status) triples reached",
+         no property broken; corpus {initial} -> {} inputs, {} (model, call, status, phase, detail) combinations reached",
         executions as f64 / start.elapsed().as_secs_f64(),
         calls_bytes as f64 / executions.max(1) as f64,
         start.elapsed().as_secs_f64(),

@@ -30,7 +30,9 @@ fn every_corpus_and_regression_input_replays_cleanly() {
     // The corpus drives both FMUs past initialization and through steps.
     for model in [0, 1] {
         assert!(
-            coverage.contains(&(model, 11, 0, true)) || coverage.contains(&(model, 12, 0, true)),
+            coverage.iter().any(|&(m, op, s, running, _)| {
+                m == model && (op == 11 || op == 12) && s == 0 && running
+            }),
             "no completed step of model {model} in the corpus"
         );
     }

@@ -73,6 +73,19 @@ const STEPS: [f64; 12] = [
     5e-324,
 ];
 
+/// A value's kind: NaN, ±infinite, zero, negative, tiny, huge, ordinary.
+fn kind_of(x: f64) -> u32 {
+    match x {
+        x if x.is_nan() => 0,
+        x if x.is_infinite() => 1,
+        0.0 => 2,
+        x if x < 0.0 => 3,
+        x if x < 1e-6 => 4,
+        x if x > 1e6 => 5,
+        _ => 6,
+    }
+}
+
 struct Bytes<'a> {
     data: &'a [u8],
     at: usize,
@@ -122,9 +135,10 @@ struct Slot {
     vrs: Vec<u32>,
 }
 
-/// What one input reached, as (model, operation, status, past initialization): the fuzzer keeps inputs
+/// What one input reached, as (model, operation, status, past initialization, detail), the
+/// detail being the value reference and the kind of value set, or the kind of step size: the fuzzer keeps inputs
 /// that reach new ones.
-pub type Coverage = BTreeSet<(u8, u8, i32, bool)>;
+pub type Coverage = BTreeSet<(u8, u8, i32, bool, u32)>;
 
 /// Runs one input. Err describes the first broken property.
 pub fn run(data: &[u8], coverage: &mut Coverage) -> Result<(), String> {
@@ -155,7 +169,7 @@ pub fn run(data: &[u8], coverage: &mut Coverage) -> Result<(), String> {
                     vrs: which.real_vrs(),
                     f,
                 });
-                coverage.insert((which as u8, 0, 0, false));
+                coverage.insert((which as u8, 0, 0, false, 0));
                 continue;
             }
             let slot = slots[k].as_mut().unwrap();
@@ -171,6 +185,7 @@ pub fn run(data: &[u8], coverage: &mut Coverage) -> Result<(), String> {
                 }
             };
             let n = (b.byte() % 4) as usize;
+            let mut detail = 0u32;
             let status = unsafe {
                 match op {
                     2 => fmi2SetupExperiment(
@@ -186,6 +201,9 @@ pub fn run(data: &[u8], coverage: &mut Coverage) -> Result<(), String> {
                     5 => {
                         let v: Vec<u32> = (0..n).map(|_| vr(&mut b)).collect();
                         let x: Vec<f64> = (0..n).map(|_| b.f64()).collect();
+                        if n > 0 {
+                            detail = v[0].min(1000) * 8 + kind_of(x[0]);
+                        }
                         fmi2SetReal(c, v.as_ptr(), n, x.as_ptr())
                     }
                     6 => {
@@ -236,6 +254,7 @@ pub fn run(data: &[u8], coverage: &mut Coverage) -> Result<(), String> {
                         // Mostly at the current time, as a master would.
                         let t = if b.byte() < 230 { f.time } else { b.f64() };
                         let h = b.step();
+                        detail = kind_of(h) + 8 * (t == f.time) as u32;
                         fmi2DoStep(c, t, h, 1)
                     }
                     13 => {
@@ -306,7 +325,7 @@ pub fn run(data: &[u8], coverage: &mut Coverage) -> Result<(), String> {
                 return Err(format!("op {op} returned status {status}"));
             }
             let running = check(f, op, status)?;
-            coverage.insert((f.which as u8, op, status, running));
+            coverage.insert((f.which as u8, op, status, running, detail));
         }
         Ok(())
     })();
