@@ -263,6 +263,16 @@ fn case_names() -> Vec<String> {
             v.push(format!("blob/{m}/{what}"));
         }
         v.push(format!("debug_logging/{m}/unknown_category"));
+        v.push(format!("debug_logging/{m}/off_still_logs_errors"));
+        if w == Which::Leg {
+            for phase in ["instantiated", "init"] {
+                for var in ["n_legs", "torqueModel"] {
+                    for x in INTEGERS {
+                        v.push(format!("integer/{m}/{phase}/{var}/{x}"));
+                    }
+                }
+            }
+        }
         v.push(format!("instantiate/{m}/fmu_type_model_exchange"));
         v.push(format!("instantiate/{m}/name_null"));
         v.push(format!("instantiate/{m}/logger_null"));
@@ -295,6 +305,16 @@ fn run_case(name: &str) {
         ["setup", m, what] => setup(Which::parse(m), what),
         ["step", m, what] => step(Which::parse(m), what),
         ["blob", m, what] => blob(Which::parse(m), what),
+        ["debug_logging", m, "off_still_logs_errors"] => {
+            let mut f = reach(Which::parse(m), "step");
+            assert_eq!(unsafe { fmi2SetDebugLogging(f.c, 0, 0, null()) }, OK);
+            assert_refused(&mut f, &["fmi2DoStep"], |f| unsafe {
+                fmi2DoStep(f.c, f.time, -1.0, 1)
+            });
+        }
+        ["integer", m, phase, var, x] => {
+            bad_integer(Which::parse(m), phase, var, x.parse().unwrap())
+        }
         ["debug_logging", m, _] => {
             let mut f = reach(Which::parse(m), "step");
             let cat = CString::new("logEverythingPlease").unwrap();
@@ -711,6 +731,52 @@ fn assert_finite_outputs(f: &Fmu, after: &str) {
         .map(|(var, x)| format!("{} = {x}", var.name))
         .collect();
     assert!(bad.is_empty(), "after {after} at t = {}: {bad:?}", f.time);
+}
+
+const INTEGERS: [i32; 7] = [i32::MIN, -1, 0, 1, 2, 3, i32::MAX];
+
+/// Integer and enumeration parameters: below `min` or outside the enumeration refused with
+/// the value named; anything else initializes and steps to finite outputs, or is refused.
+fn bad_integer(w: Which, phase: &str, var: &str, x: i32) {
+    let vr = w.vr(var);
+    let must_refuse = match var {
+        "torqueModel" => !(1..=2).contains(&x),
+        _ => x < w.min(var).unwrap() as i32,
+    };
+    let mut f = reach(w, phase);
+    let shown = format!("{var} = {x}");
+    if must_refuse {
+        assert_refused(&mut f, &[&shown], |f| f.set_integer(&[vr], &[x]));
+        return;
+    }
+    let s = f.set_integer(&[vr], &[x]);
+    if s == ERROR {
+        f.assert_logged(&[&shown]);
+        f.assert_usable_after_reset();
+        return;
+    }
+    assert_eq!(s, OK);
+    if phase == "instantiated" {
+        assert_eq!(f.setup(0.0), OK);
+        assert_eq!(f.enter(), OK);
+    }
+    assert_eq!(f.get_integer(&[vr]), (OK, vec![x]));
+    f.clear_log();
+    if f.exit() != OK {
+        assert!(!f.log().is_empty(), "exit refused silently");
+        return;
+    }
+    assert_finite_outputs(&f, &shown);
+    for _ in 0..3 {
+        match f.do_step(1e-3) {
+            OK | WARNING => assert_finite_outputs(&f, &shown),
+            _ => {
+                assert!(!f.log().is_empty(), "step refused silently");
+                break;
+            }
+        }
+    }
+    f.assert_usable_after_reset();
 }
 
 fn bad_derivative(w: Which, value_name: &str) {

@@ -3,7 +3,8 @@
 //! and zero among them), random step sizes and mutated serialized states.
 //!
 //! After every call: no panic was caught inside the FMU, the logger was only ever called with
-//! the format "%s", every status is a valid fmi2Status, and, for an instance past
+//! the format "%s", every status is a valid fmi2Status, every fmi2Discard or fmi2Error came
+//! with a message of that status, and, for an instance past
 //! initialization (fmi2GetRealStatus answers), every Real it reports with fmi2OK is finite.
 //! A step may well return fmi2Discard or fmi2Error: what is checked is that nothing breaks.
 
@@ -352,6 +353,12 @@ fn check(f: &mut Fmu, op: u8, status: i32) -> Result<bool, String> {
     let log = f.log();
     if let Some((_, _, m)) = log.iter().find(|(_, _, m)| m.contains("caught panic")) {
         return Err(format!("op {op}: a panic inside the FMU: {m}"));
+    }
+    // Every refusal says why, with its own status.
+    if status >= DISCARD && !log.iter().any(|(s, _, _)| *s == status) {
+        return Err(format!(
+            "op {op} returned {status} and logged nothing with it: {log:?}"
+        ));
     }
     f.clear_log();
     // Past initialization? fmi2GetRealStatus answers exactly then, with the time.
