@@ -79,6 +79,26 @@ fn a_deserialized_state_replays_in_the_same_and_in_a_new_instance() {
 }
 
 #[test]
+fn a_state_taken_from_one_instance_replays_in_another() {
+    for which in BOTH {
+        let mut f = started(which);
+        let (_, st) = f.get_state();
+        let t = f.time;
+        let original = f.run_sine(80, H);
+        let mut g = Fmu::new(which);
+        g.init();
+        g.run_sine(7, H);
+        assert_eq!(g.set_state(st), OK);
+        g.time = t;
+        assert!(
+            g.run_sine(80, H) == original,
+            "{which:?}: replay in another instance differs"
+        );
+        assert_eq!(f.free_state(st), OK);
+    }
+}
+
+#[test]
 fn a_state_can_be_updated_in_place_and_freed_once() {
     for which in BOTH {
         let mut f = started(which);

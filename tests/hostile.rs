@@ -264,6 +264,7 @@ fn case_names() -> Vec<String> {
         }
         v.push(format!("debug_logging/{m}/unknown_category"));
         v.push(format!("debug_logging/{m}/off_still_logs_errors"));
+        v.push(format!("discard/{m}/state_kept"));
         if w == Which::Leg {
             for phase in ["instantiated", "init"] {
                 for var in ["n_legs", "torqueModel"] {
@@ -312,6 +313,7 @@ fn run_case(name: &str) {
                 fmi2DoStep(f.c, f.time, -1.0, 1)
             });
         }
+        ["discard", m, _] => discard_keeps_state(Which::parse(m)),
         ["integer", m, phase, var, x] => {
             bad_integer(Which::parse(m), phase, var, x.parse().unwrap())
         }
@@ -731,6 +733,61 @@ fn assert_finite_outputs(f: &Fmu, after: &str) {
         .map(|(var, x)| format!("{} = {x}", var.name))
         .collect();
     assert!(bad.is_empty(), "after {after} at t = {}: {bad:?}", f.time);
+}
+
+/// A step the model cannot take returns fmi2Discard, logs why with that status, keeps every
+/// output and the model state (only the phase byte of the serialized state changes), and
+/// fmi2GetRealStatus(fmi2LastSuccessfulTime) is the time before the step. The master may
+/// then restore a state, terminate, or reset; a new step is refused.
+fn discard_keeps_state(w: Which) {
+    let mut f = reach(w, "step");
+    let (l, h) = match w {
+        Which::Mtu => {
+            assert_eq!(f.set_derivative(w.input(), -100.0), OK);
+            ("l_MT", 1e-3)
+        }
+        Which::Leg => {
+            assert_eq!(f.set_real(&[w.input()], &[0.0]), OK);
+            ("reach", 0.5)
+        }
+    };
+    let (_, saved) = f.get_state();
+    let (reals, mut blob) = (f.reals_bits(), f.snapshot_bytes().unwrap());
+    f.clear_log();
+    let t = f.time;
+    assert_eq!(f.do_step(h), DISCARD);
+    assert!(
+        f.log()
+            .iter()
+            .any(|(s, _, m)| *s == DISCARD && m.contains("fmi2DoStep") && m.contains(l)),
+        "{:?}",
+        f.log()
+    );
+    assert_eq!(f.reals_bits(), reals, "a discarded step changed outputs");
+    let mut after = f.snapshot_bytes().unwrap();
+    let at = payload_offset(w);
+    assert_eq!(
+        (blob[at], after[at]),
+        (2, 3),
+        "phase step complete -> step failed"
+    );
+    blob[at] = 0;
+    after[at] = 0;
+    let n = blob.len() - 8;
+    assert!(
+        blob[..n] == after[..n],
+        "a discarded step changed the model state"
+    );
+    let mut last = f64::NAN;
+    assert_eq!(unsafe { fmi2GetRealStatus(f.c, 2, &mut last) }, OK);
+    assert_eq!(last.to_bits(), t.to_bits());
+    assert_eq!(f.do_step(1e-4), ERROR, "no step after a discard");
+    // Back to the saved state, and smaller steps go on.
+    assert_eq!(f.set_state(saved), OK);
+    f.free_state(saved);
+    assert_eq!(f.set_derivative(w.input(), 0.0), OK);
+    assert!(f.do_step(1e-4) <= WARNING, "{:?}", f.log());
+    f.assert_usable_after_reset();
 }
 
 const INTEGERS: [i32; 7] = [i32::MIN, -1, 0, 1, 2, 3, i32::MAX];
