@@ -259,6 +259,7 @@ fn case_names() -> Vec<String> {
         for what in STEP {
             v.push(format!("step/{m}/{what}"));
         }
+        v.push(format!("step/{m}/below_time_resolution"));
         for what in BLOB {
             v.push(format!("blob/{m}/{what}"));
         }
@@ -304,6 +305,7 @@ fn run_case(name: &str) {
         ["value", m, phase, var, value] => bad_value(Which::parse(m), phase, var, value),
         ["derivative", m, value] => bad_derivative(Which::parse(m), value),
         ["setup", m, what] => setup(Which::parse(m), what),
+        ["step", m, "below_time_resolution"] => step_below_time_resolution(Which::parse(m)),
         ["step", m, what] => step(Which::parse(m), what),
         ["blob", m, what] => blob(Which::parse(m), what),
         ["debug_logging", m, "off_still_logs_errors"] => {
@@ -884,6 +886,32 @@ fn setup(w: Which, what: &str) {
     assert_refused(&mut f, &["fmi2SetupExperiment", word], |f| unsafe {
         fmi2SetupExperiment(f.c, tol_defined, tol, start, stop_defined, stop)
     });
+}
+
+/// A step too small to change the time (t + h == t in floating point) would return fmi2OK
+/// without the time moving; it is refused.
+fn step_below_time_resolution(w: Which) {
+    let start = |f: &mut Fmu| {
+        assert_eq!(f.setup(1e12), OK);
+        assert_eq!(f.enter(), OK);
+        if w == Which::Leg {
+            assert_eq!(f.set_real(&[w.input()], &[3000.0]), OK);
+        }
+        assert_eq!(f.exit(), OK);
+        f.time = 1e12;
+    };
+    let mut f = Fmu::new(w);
+    start(&mut f);
+    assert_eq!(1e12 + 1e-5, 1e12);
+    assert_refused(&mut f, &["fmi2DoStep", "resolution"], |f| f.do_step(1e-5));
+    // A step the time can resolve is fine there.
+    let mut g = Fmu::new(w);
+    start(&mut g);
+    assert_eq!(g.do_step(1e-3), OK, "{:?}", g.log());
+    // And a subnormal step from t = 0 is still a step.
+    let mut z = Fmu::new(w);
+    z.init();
+    assert_eq!(z.do_step(5e-324), OK, "{:?}", z.log());
 }
 
 const STEP: [&str; 9] = [

@@ -598,6 +598,13 @@ impl<M: Model> Slave for Instance<M> {
             );
             return self.fail(Status::Error, F, &why);
         }
+        if self.time + h == self.time {
+            let why = format!(
+                "communicationStepSize = {h:e} is below the resolution of the time {:e}: t + h == t",
+                self.time
+            );
+            return self.fail(Status::Error, F, &why);
+        }
         let mut candidate = self.model.clone();
         let stepped = candidate.do_step(self.time, h).and_then(|warning| {
             match candidate.non_finite_output() {
