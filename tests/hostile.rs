@@ -1167,7 +1167,23 @@ fn main() {
         run_case(&args[i + 1]);
         return;
     }
-    let filter: Vec<&String> = args[1..].iter().filter(|a| !a.starts_with('-')).collect();
+    // Filters as libtest takes them; flags (and the values of those that take one) skipped.
+    let takes_value = [
+        "--test-threads",
+        "--skip",
+        "--color",
+        "--format",
+        "-Z",
+        "--logfile",
+    ];
+    let filter: Vec<&String> = args[1..]
+        .iter()
+        .enumerate()
+        .filter(|&(i, a)| {
+            !a.starts_with('-') && (i == 0 || !takes_value.contains(&args[i].as_str()))
+        })
+        .map(|(_, a)| a)
+        .collect();
     let names: Vec<String> = case_names()
         .into_iter()
         .filter(|n| filter.is_empty() || filter.iter().any(|f| n.contains(f.as_str())))
