@@ -2,13 +2,14 @@
 //! instances (alternating the two FMUs, each initialized, stepped, its state taken, serialized,
 //! deserialized and freed, and some calls refused so the logger runs), then takes STEPS steps
 //! of each FMU (the leg returns to a saved state every 1000 steps, so it never leaves the
-//! ground contact). It prints VmRSS after the first tenth of each phase and at its end.
+//! ground contact). Every seventh cycle leaves an FMU state for fmi2FreeInstance to free.
+//! It prints VmRSS after the first tenth of each phase and at its end.
 //!
 //! Run under valgrind by scripts/memcheck.sh:
 //!     valgrind --leak-check=full --error-exitcode=1 target/release/examples/memcheck 10000 1000000
 //! With `--max-rss-growth-kb N` it fails if VmRSS grew by more than N kB over either phase
-//! after its first tenth (meaningful without valgrind). `--leak-one-state` leaves one FMU
-//! state unfreed, to see valgrind fail.
+//! after its first tenth (meaningful without valgrind). `--leak-one-instance` leaves one
+//! instance unfreed, to see valgrind fail.
 
 #[path = "../tests/common/mod.rs"]
 mod common;
@@ -36,8 +37,10 @@ fn cycle(i: usize) {
     assert_eq!(s, OK);
     assert_eq!(f.set_state(st2), OK);
     f.free_state(st2);
-    f.free_state(st);
-    // Refused calls: each formats and logs a message.
+    if i % 7 != 0 {
+        f.free_state(st);
+    } // else fmi2FreeInstance must free it (FMI 2.0: it frees all the memory allocated)
+      // Refused calls: each formats and logs a message.
     assert_eq!(f.set_real(&[9999], &[1.0]), ERROR);
     assert_eq!(f.deserialize(&blob[..blob.len() / 2]).0, ERROR);
     assert_eq!(f.enter(), ERROR);
@@ -117,11 +120,9 @@ fn main() {
         );
         growth.push((which.info().identifier, end.saturating_sub(warm)));
     }
-    if args.iter().any(|a| a == "--leak-one-state") {
-        // To see the check fail: a state the master never frees is a leak valgrind reports.
-        let f = Fmu::new(Which::Mtu);
-        let (_, st) = f.get_state();
-        std::hint::black_box(st);
+    if args.iter().any(|a| a == "--leak-one-instance") {
+        // To see the check fail: an instance the master never frees is a leak valgrind reports.
+        std::mem::forget(Fmu::new(Which::Mtu));
     }
     if let Some(limit) = limit {
         for (what, g) in growth {

@@ -948,7 +948,12 @@ fn step(w: Which, what: &str) {
 
 // --- serialized states -----------------------------------------------------------------------
 
-const BLOB: [&str; 12] = [
+const BLOB: [&str; 17] = [
+    "free_twice_through_a_copy",
+    "set_a_freed_state",
+    "set_a_foreign_pointer",
+    "free_a_foreign_pointer",
+    "states_of_a_freed_instance",
     "truncated_at_every_length",
     "every_bit_flipped",
     "random_corruptions",
@@ -982,6 +987,60 @@ fn blob(w: Which, what: &str) {
     };
     let before = f.observe();
     match what {
+        "free_twice_through_a_copy" => {
+            let (_, st) = f.get_state();
+            let copy = st;
+            assert_eq!(f.free_state(st), OK);
+            assert_refused(&mut f, &["fmi2FreeFMUstate", "not a live FMU state"], |f| {
+                f.free_state(copy)
+            });
+            return;
+        }
+        "set_a_freed_state" => {
+            let (_, st) = f.get_state();
+            f.free_state(st);
+            for function in ["fmi2SetFMUstate", "fmi2SerializedFMUstateSize"] {
+                assert_refused(
+                    &mut f,
+                    &[function, "not a live FMU state"],
+                    |f| match function {
+                        "fmi2SetFMUstate" => f.set_state(st),
+                        _ => f.serialize(st).err().unwrap_or(OK),
+                    },
+                );
+            }
+            return;
+        }
+        "set_a_foreign_pointer" | "free_a_foreign_pointer" => {
+            let mut buffer = vec![0u64; 32];
+            let st = buffer.as_mut_ptr() as Fmi2FmuState;
+            let function = if what == "set_a_foreign_pointer" {
+                "fmi2SetFMUstate"
+            } else {
+                "fmi2FreeFMUstate"
+            };
+            assert_refused(
+                &mut f,
+                &[function, "not a live FMU state"],
+                |f| match what {
+                    "set_a_foreign_pointer" => f.set_state(st),
+                    _ => f.free_state(st),
+                },
+            );
+            assert!(buffer.iter().all(|&x| x == 0));
+            return;
+        }
+        "states_of_a_freed_instance" => {
+            // fmi2FreeInstance frees every state the instance made (FMI 2.0: "frees all the
+            // allocated memory"); a state of a freed instance is refused, not used after free.
+            let g = reach(w, "step");
+            let (_, st) = g.get_state();
+            drop(g);
+            assert_refused(&mut f, &["fmi2SetFMUstate", "not a live FMU state"], |f| {
+                f.set_state(st)
+            });
+            return;
+        }
         "truncated_at_every_length" => {
             for k in 0..n {
                 refuse(&f, &good[..k], &format!("first {k} of {n} bytes"));

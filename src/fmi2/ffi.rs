@@ -7,6 +7,7 @@ use super::instance::{Slave, Status};
 use std::any::Any;
 use std::ffi::{c_char, c_int, c_uint, c_void, CStr, CString};
 use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::sync::Mutex;
 
 pub type Fmi2Component = *mut c_void;
 pub type Fmi2Status = c_int;
@@ -214,6 +215,7 @@ pub unsafe extern "C" fn fmi2FreeInstance(c: Fmi2Component) {
         if component.magic == MAGIC {
             component.magic = 0;
             drop(unsafe { Box::from_raw(c as *mut Component) });
+            free_states_of(c);
         }
     }));
 }
@@ -523,6 +525,70 @@ no_status!(fmi2GetStringStatus, *mut *const c_char);
 
 type BoxedState = Box<dyn Any + Send>;
 
+/// Every FMU state this library handed out and not yet freed, with the component that made
+/// it. A state pointer is used only while it is in here, so a state freed twice, used after
+/// its free or after its instance's, or a pointer that was never a state is refused instead
+/// of dereferenced; and fmi2FreeInstance frees the states its instance made (FMI 2.0: it
+/// "frees all the allocated memory").
+static LIVE_STATES: Mutex<Vec<(usize, usize)>> = Mutex::new(Vec::new());
+
+fn live_states() -> std::sync::MutexGuard<'static, Vec<(usize, usize)>> {
+    LIVE_STATES.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+fn is_live(state: Fmi2FmuState) -> bool {
+    live_states().iter().any(|&(p, _)| p == state as usize)
+}
+
+/// Hands a new state to the master, owned by component `c`.
+fn hand_out(c: Fmi2Component, state: BoxedState) -> Fmi2FmuState {
+    let p = Box::into_raw(Box::new(state)) as Fmi2FmuState;
+    live_states().push((p as usize, c as usize));
+    p
+}
+
+/// Frees a live state; false (and nothing done) if `state` is not one.
+unsafe fn take_back(state: Fmi2FmuState) -> bool {
+    let mut live = live_states();
+    match live.iter().position(|&(p, _)| p == state as usize) {
+        Some(i) => {
+            live.swap_remove(i);
+            drop(live);
+            // SAFETY: made by `hand_out` and, being live, not freed yet.
+            drop(unsafe { Box::from_raw(state as *mut BoxedState) });
+            true
+        }
+        None => false,
+    }
+}
+
+/// Frees every state component `c` made.
+fn free_states_of(c: Fmi2Component) {
+    let mine: Vec<usize> = {
+        let mut live = live_states();
+        let mine = live
+            .iter()
+            .filter(|e| e.1 == c as usize)
+            .map(|e| e.0)
+            .collect();
+        live.retain(|e| e.1 != c as usize);
+        mine
+    };
+    for p in mine {
+        // SAFETY: made by `hand_out`, just removed from the live list.
+        drop(unsafe { Box::from_raw(p as *mut BoxedState) });
+    }
+}
+
+macro_rules! not_live {
+    ($s:expr, $f:expr) => {
+        $s.refuse(
+            $f,
+            "FMUstate is not a live FMU state of this library (freed, of a freed instance, or never one)",
+        )
+    };
+}
+
 /// # Safety
 /// `state` writable; it receives a state this library owns until fmi2FreeFMUstate.
 #[no_mangle]
@@ -534,12 +600,15 @@ pub unsafe extern "C" fn fmi2GetFMUstate(c: Fmi2Component, state: *mut Fmi2FmuSt
                 return null_arg!(s, F, "FMUstate");
             }
             if !(*state).is_null() {
+                if !is_live(*state) {
+                    return not_live!(s, F);
+                }
                 let existing = &mut **((*state) as *mut BoxedState);
                 return s.update_state(existing);
             }
             match s.get_state() {
                 Ok(snapshot) => {
-                    *state = Box::into_raw(Box::new(snapshot)) as Fmi2FmuState;
+                    *state = hand_out(c, snapshot);
                     Status::Ok
                 }
                 Err(status) => status,
@@ -558,6 +627,9 @@ pub unsafe extern "C" fn fmi2SetFMUstate(c: Fmi2Component, state: Fmi2FmuState) 
             if state.is_null() {
                 return null_arg!(s, F, "FMUstate");
             }
+            if !is_live(state) {
+                return not_live!(s, F);
+            }
             s.set_state(&**(state as *const BoxedState))
         })
     }
@@ -570,12 +642,16 @@ pub unsafe extern "C" fn fmi2FreeFMUstate(
     c: Fmi2Component,
     state: *mut Fmi2FmuState,
 ) -> Fmi2Status {
+    const F: &str = "fmi2FreeFMUstate";
     unsafe {
-        with(c, "fmi2FreeFMUstate", |_| {
-            if !state.is_null() && !(*state).is_null() {
-                drop(Box::from_raw((*state) as *mut BoxedState));
-                *state = std::ptr::null_mut();
+        with(c, F, |s| {
+            if state.is_null() || (*state).is_null() {
+                return Status::Ok;
             }
+            if !take_back(*state) {
+                return not_live!(s, F);
+            }
+            *state = std::ptr::null_mut();
             Status::Ok
         })
     }
@@ -594,6 +670,9 @@ pub unsafe extern "C" fn fmi2SerializedFMUstateSize(
         with(c, F, |s| {
             if state.is_null() || size.is_null() {
                 return null_arg!(s, F, "FMUstate or size");
+            }
+            if !is_live(state) {
+                return not_live!(s, F);
             }
             match s.serialize_state(&**(state as *const BoxedState)) {
                 Ok(bytes) => {
@@ -620,6 +699,9 @@ pub unsafe extern "C" fn fmi2SerializeFMUstate(
         with(c, F, |s| {
             if state.is_null() {
                 return null_arg!(s, F, "FMUstate");
+            }
+            if !is_live(state) {
+                return not_live!(s, F);
             }
             let data = match s.serialize_state(&**(state as *const BoxedState)) {
                 Ok(data) => data,
@@ -660,10 +742,12 @@ pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
             }
             match s.deserialize_state(data) {
                 Ok(snapshot) => {
+                    // A live state passed in is reused (freed and replaced); anything else
+                    // there is the master's and left alone.
                     if !(*state).is_null() {
-                        drop(Box::from_raw((*state) as *mut BoxedState));
+                        take_back(*state);
                     }
-                    *state = Box::into_raw(Box::new(snapshot)) as Fmi2FmuState;
+                    *state = hand_out(c, snapshot);
                     Status::Ok
                 }
                 Err(status) => status,
