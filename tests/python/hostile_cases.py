@@ -43,6 +43,9 @@ NULLS = ("getReal_vr", "setReal_value", "setRealInputDerivatives_order", "getFMU
 
 UNKNOWN = ("getReal", "setReal", "setRealInputDerivatives")
 
+# FMU state pointers a careless master may pass: freed (through a copy), never a state.
+DANGLING = ("free_twice", "set_after_free", "set_foreign_pointer", "serialize_after_free")
+
 
 def cases():
     out = []
@@ -53,6 +56,7 @@ def cases():
                     out.append(f"state/{model}/{phase}/{function}")
         out += [f"null/{model}/{what}" for what in NULLS]
         out += [f"unknown_vr/{model}/{what}" for what in UNKNOWN]
+        out += [f"dangling/{model}/{what}" for what in DANGLING]
         out.append(f"guid/{model}/wrong")
     return out
 
@@ -243,6 +247,27 @@ def run(name, mtu_fmu, leg_fmu):
             "setRealInputDerivatives": lambda: status(s.setRealInputDerivatives, [9999], [1], [0.0]),
         }
         assert_refused(case, x, ["9999"], calls[parts[2]])
+    elif kind == "dangling":
+        lib, c = raw(x), x.slave.component
+        for name in ("fmi2FreeFMUstate", "fmi2SetFMUstate"):
+            getattr(lib, name).argtypes = [c_void_p, c_void_p]
+            getattr(lib, name).restype = c_int
+        what = parts[2]
+        buffer = (c_double * 16)()
+
+        def dangling_call():
+            if what == "set_foreign_pointer":
+                return lib.fmi2SetFMUstate(c, ctypes.addressof(buffer))
+            st = x.slave.getFMUstate()
+            copy = c_void_p(st.value)
+            x.slave.freeFMUstate(st)
+            if what == "free_twice":
+                return lib.fmi2FreeFMUstate(c, byref(copy))
+            if what == "set_after_free":
+                return lib.fmi2SetFMUstate(c, copy)
+            return status(x.slave.serializeFMUstate, copy)
+
+        assert_refused(case, x, ["not a live FMU state"], dangling_call)
     elif kind == "null":
         lib, c = raw(x), x.slave.component
         vr = (c_uint * 1)(x.vr[Case.input(model)])
