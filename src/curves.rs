@@ -72,13 +72,16 @@ impl SeriesElastic {
     pub fn q1() -> f64 {
         (1.0 - Self::OFFSET) * (-Self::RATE * Self::ISOMETRIC_LENGTH).exp()
     }
-    /// λ_SE0 of Eq. 10, where the exponential crosses zero (0.260567).
+    /// λ_SE0 of Eq. 10, where the exponential crosses zero (0.260567):
+    /// λ_SE,ISO − ln(11)/100, as a literal so energies need no logarithm (checked in `tests`).
+    const SLACK_LENGTH: f64 = 0.2605670472720163;
+    /// Length below which the floor force applies, `inverse_exponential(FLOOR)`, and the
+    /// exponential there (1e-3 to rounding); literals checked in `tests`.
+    const FLOOR_LENGTH: f64 = 0.260666550580548;
+    const EXPONENTIAL_AT_FLOOR: f64 = 0.0009999999999999593;
+
     pub fn slack_length() -> f64 {
-        Self::ISOMETRIC_LENGTH - ((1.0 - Self::OFFSET) / -Self::OFFSET).ln() / Self::RATE
-    }
-    /// Length below which the floor force applies.
-    fn floor_length() -> f64 {
-        Self::inverse_exponential(Self::FLOOR)
+        Self::SLACK_LENGTH
     }
     fn exponential(x: f64) -> f64 {
         Self::OFFSET + (Self::RATE * (x - Self::ISOMETRIC_LENGTH)).exp() * (1.0 - Self::OFFSET)
@@ -127,13 +130,13 @@ impl Curve for SeriesElastic {
         self.value_and_derivative(x).1
     }
     fn integral(&self, x: f64) -> f64 {
-        let slack = Self::slack_length();
-        let knee = Self::floor_length();
-        let anti = |x: f64| Self::OFFSET * x + (Self::exponential(x) - Self::OFFSET) / Self::RATE;
+        let (slack, knee) = (Self::SLACK_LENGTH, Self::FLOOR_LENGTH);
+        let anti = |x: f64, e: f64| Self::OFFSET * x + (e - Self::OFFSET) / Self::RATE;
         if x <= knee {
             Self::FLOOR * (x - slack)
         } else {
-            Self::FLOOR * (knee - slack) + anti(x) - anti(knee)
+            Self::FLOOR * (knee - slack) + anti(x, Self::exponential(x))
+                - anti(knee, Self::EXPONENTIAL_AT_FLOOR)
         }
     }
 }
@@ -344,6 +347,15 @@ mod tests {
         assert_eq!(pe.value(0.8), 0.0, "no passive force below optimal length");
         check_derivative(&pe, &[1.05, 1.2, 1.4], 1e-6);
         check_integral(&pe, 0.5, &[0.9, 1.1, 1.3, 1.5], 1e-9);
+    }
+
+    #[test]
+    fn series_elastic_literals_are_their_formulas() {
+        type S = SeriesElastic;
+        let slack = S::ISOMETRIC_LENGTH - ((1.0 - S::OFFSET) / -S::OFFSET).ln() / S::RATE;
+        assert_eq!(S::SLACK_LENGTH, slack, "Eq. 10");
+        assert_eq!(S::FLOOR_LENGTH, S::inverse_exponential(S::FLOOR));
+        assert_eq!(S::EXPONENTIAL_AT_FLOOR, S::exponential(S::FLOOR_LENGTH));
     }
 
     #[test]

@@ -241,16 +241,20 @@ impl Leg {
 
     /// Vertical ground reaction at the toe [N]: Σ m (ÿ + g) over foot, shank and knee mass.
     pub fn ground_reaction(&self, theta1: f64, omega: f64, alpha: f64) -> Result<f64, OutOfReach> {
-        let k = self.kinematics(theta1)?;
+        Ok(self.ground_reaction_at(&self.kinematics(theta1)?, omega, alpha))
+    }
+
+    /// [`Leg::ground_reaction`] at known kinematics.
+    pub fn ground_reaction_at(&self, k: &Kinematics, omega: f64, alpha: f64) -> f64 {
         let s = &self.segments;
         let (s1, c1) = (k.s1, k.c1);
         let foot_y = s.foot_com * (c1 * alpha - s1 * omega * omega);
         let c = self.coordinates(&k);
         let shank_y = c[1].1 * alpha + c[1].2 * omega * omega;
         let knee_y = c[2].1 * alpha + c[2].2 * omega * omega;
-        Ok(s.foot_mass * (foot_y + s.gravity)
+        s.foot_mass * (foot_y + s.gravity)
             + s.shank_mass * (shank_y + s.gravity)
-            + s.knee_mass * (knee_y + s.gravity))
+            + s.knee_mass * (knee_y + s.gravity)
     }
 }
 

@@ -245,11 +245,13 @@ impl Configuration {
         self.k_t * (lambda_mt_rate - se_rate - lambda_ce_rate)
     }
 
-    /// Strain energy stored in tendon, SE and PE, in F_iso · l_Mopt.
+    /// Strain energy stored in tendon, SE and PE, in F_iso · l_Mopt: the work of each force
+    /// from its element's slack length on. Shorter than slack an element stores nothing (the
+    /// floor forces there are numerical, §4.1), so no energy is negative.
     pub fn stored_energy(&self, lambda_t0: f64) -> (f64, f64, f64) {
         (
-            lambda_t0 * Tendon.integral(self.tendon_strain),
-            SeriesElastic.integral(self.lambda_se),
+            lambda_t0 * Tendon.integral(self.tendon_strain).max(0.0),
+            SeriesElastic.integral(self.lambda_se).max(0.0),
             ParallelElastic.integral(self.lambda_m()),
         )
     }
@@ -260,6 +262,9 @@ impl Configuration {
 pub enum EquilibriumError {
     /// The elastic elements pull harder than the CE can hold isometrically at any length.
     TooLong { force: f64 },
+    /// Even slack, the SE carries its floor force (1e-3, Eq. 10), more than the CE holds at
+    /// this activation anywhere: no activation below about 1e-3 has an isometric start.
+    TooWeak,
 }
 
 /// The isometric start-up equilibrium (§4.2.1): v_CE = 0, i.e. φ_SE = a · φ_CEL(λ_CE)
@@ -294,8 +299,9 @@ pub fn isometric_equilibrium(
     const GRID: usize = 400;
     let mut a = lo;
     let mut fa = imbalance(a);
-    if fa < 0.0 {
-        // Slack or nearly so at the shortest CE: would shorten further, the CE rests at λ_CEmin.
+    if fa <= 0.0 {
+        // Slack or nearly so at the shortest CE: it would shorten further, or (= 0) the SE's
+        // floor force is what the CE holds there: the CE rests at λ_CEmin.
         return Ok(lo);
     }
     for k in 1..=GRID {
@@ -339,9 +345,11 @@ pub fn isometric_equilibrium(
         fa = fb;
     }
     let (s, _) = solve_series_elastic(lambda_mt, upper, lambda_t0, f64::NAN);
-    Err(EquilibriumError::TooLong {
-        force: SeriesElastic.value(s),
-    })
+    let force = SeriesElastic.value(s);
+    if force <= SeriesElastic::FLOOR {
+        return Err(EquilibriumError::TooWeak);
+    }
+    Err(EquilibriumError::TooLong { force })
 }
 
 /// The MT length λ_MT(t) = (l + l̇ · (t − t_set)) / l_Mopt that a step integrates against.
@@ -556,6 +564,7 @@ mod tests {
                 let lce = match isometric_equilibrium(&p, lambda_mt, a) {
                     Ok(l) => l,
                     Err(EquilibriumError::TooLong { .. }) => continue,
+                    Err(e) => panic!("l_MT {l_mt}, activation {a}: {e:?}"),
                 };
                 let c = configuration(&p, lambda_mt, lce, a, f64::NAN);
                 assert!(

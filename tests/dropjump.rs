@@ -116,9 +116,17 @@ fn a_step_an_fmu_refuses_ends_the_run_with_its_reason_and_keeps_the_record() {
         "the muscle's own reason reaches the user: {stderr}"
     );
     assert!(stderr.contains("stopped at t = "), "{stderr}");
-    let last = rows.last().expect("the record up to the refused step is written").0;
+    let last = rows
+        .last()
+        .expect("the record up to the refused step is written")
+        .0;
     assert!(last > 0.0 && last < 0.22, "stopped at {last} s");
-    let steps = rows.windows(2).all(|w| ((w[1].0 - w[0].0) - 1e-4).abs() < 1e-9);
-    assert!(steps, "every communication point before the stop is recorded");
+    let steps = rows
+        .windows(2)
+        .all(|w| ((w[1].0 - w[0].0) - 1e-4).abs() < 1e-9);
+    assert!(
+        steps,
+        "every communication point before the stop is recorded"
+    );
     assert!(rows.iter().all(|r| r.1.is_finite() && r.2.is_finite()));
 }

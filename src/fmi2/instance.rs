@@ -55,6 +55,27 @@ pub trait Model: Clone + Send + 'static {
     fn do_step(&mut self, t: f64, h: f64) -> Result<Option<String>, StepError>;
     fn write_state(&self, out: &mut state::Writer);
     fn read_state(&mut self, input: &mut state::Reader) -> Result<(), String>;
+    /// The first Real output or local that is not finite, as "name = value". The layer refuses
+    /// every transition that would make one readable (exiting initialization, a step, setting
+    /// an input in step mode, deserializing): a last line of defence behind each model's own
+    /// checks. The default reads each one through `get_real`; a model may answer faster.
+    fn non_finite_output(&mut self) -> Option<String> {
+        first_non_finite_output(self)
+    }
+}
+
+/// The first Real output or local of `model` that is not finite, read through `get_real`.
+pub fn first_non_finite_output<M: Model>(model: &mut M) -> Option<String> {
+    M::info()
+        .variables
+        .iter()
+        .filter(|v| {
+            v.kind == Kind::Real && matches!(v.causality, Causality::Output | Causality::Local)
+        })
+        .find_map(|v| {
+            let x = model.get_real(v.vr);
+            (!x.is_finite()).then(|| format!("{} = {x}", v.name))
+        })
 }
 
 /// The log categories of every model description of this project.
@@ -137,6 +158,8 @@ pub trait Slave: Send {
         -> Status;
     fn do_step(&mut self, t: f64, h: f64) -> Status;
     fn last_successful_time(&mut self) -> (Status, f64);
+    /// fmi2Get*Status is allowed after initialization only (FMI 2.0, section 4.2.4).
+    fn allow_status(&mut self, function: &str) -> Status;
     fn get_state(&mut self) -> Result<Box<dyn Any + Send>, Status>;
     fn set_state(&mut self, state: &(dyn Any + Send)) -> Status;
     fn update_state(&mut self, state: &mut (dyn Any + Send)) -> Status;
@@ -269,7 +292,37 @@ impl<M: Model> Instance<M> {
                 let v = self.lookup(function, r, kind)?;
                 self.check_settable(function, v)?;
             }
-            self.apply_all(function, vr, values, M::SETTERS_REFUSE_IN_PLACE, &mut apply)
+            if self.phase != Phase::StepComplete {
+                return self.apply_all(
+                    function,
+                    vr,
+                    values,
+                    M::SETTERS_REFUSE_IN_PLACE,
+                    &mut apply,
+                );
+            }
+            // In step mode outputs are readable at once: set on a copy and keep it only if
+            // every output stays finite.
+            let mut candidate = self.model.clone();
+            for (&r, &x) in vr.iter().zip(values) {
+                if let Err(why) = apply(&mut candidate, r, x) {
+                    return Err(self.fail(Status::Error, function, &why));
+                }
+            }
+            if let Some(bad) = candidate.non_finite_output() {
+                let set: Vec<String> = vr
+                    .iter()
+                    .zip(values)
+                    .map(|(&r, x)| match M::info().variable(r, kind) {
+                        Some(v) => format!("{} = {x:?}", v.name),
+                        None => format!("{r} = {x:?}"),
+                    })
+                    .collect();
+                let why = format!("{} would make {bad}", set.join(", "));
+                return Err(self.fail(Status::Error, function, &why));
+            }
+            self.model = candidate;
+            Ok(())
         })();
         r.err().unwrap_or(Status::Ok)
     }
@@ -434,7 +487,13 @@ impl<M: Model> Slave for Instance<M> {
             return s;
         }
         let mut candidate = self.model.clone();
-        match candidate.exit_initialization(self.time) {
+        let exited = candidate.exit_initialization(self.time).and_then(|()| {
+            match candidate.non_finite_output() {
+                Some(bad) => Err(format!("the start values and parameters give {bad}")),
+                None => Ok(()),
+            }
+        });
+        match exited {
             Ok(()) => {
                 self.model = candidate;
                 self.phase = Phase::StepComplete;
@@ -583,8 +642,28 @@ impl<M: Model> Slave for Instance<M> {
             );
             return self.fail(Status::Error, F, &why);
         }
-        // A model is unchanged by a step that fails (the contract of Model::do_step).
-        match self.model.do_step(self.time, h) {
+        if self.time + h == self.time {
+            let why = format!(
+                "communicationStepSize = {h:e} is below the resolution of the time {:e}: t + h == t",
+                self.time
+            );
+            return self.fail(Status::Error, F, &why);
+        }
+        // A model is unchanged by a step that fails (the contract of Model::do_step); one
+        // that would end with a non-finite output is discarded from a copy.
+        let mut candidate = self.model.clone();
+        let stepped = candidate.do_step(self.time, h).and_then(|warning| {
+            match candidate.non_finite_output() {
+                Some(bad) => Err(StepError::Discard(format!(
+                    "the step from t = {t} s over {h} s would end with {bad}"
+                ))),
+                None => Ok(warning),
+            }
+        });
+        if stepped.is_ok() {
+            self.model = candidate;
+        }
+        match stepped {
             Ok(warning) => {
                 self.time = t + h;
                 self.last_successful_time = self.time;
@@ -602,7 +681,18 @@ impl<M: Model> Slave for Instance<M> {
     }
 
     fn last_successful_time(&mut self) -> (Status, f64) {
-        (Status::Ok, self.last_successful_time)
+        match self.allow_status("fmi2GetRealStatus") {
+            Status::Ok => (Status::Ok, self.last_successful_time),
+            s => (s, f64::NAN),
+        }
+    }
+
+    fn allow_status(&mut self, function: &str) -> Status {
+        const STATUS_PHASES: [Phase; 3] =
+            [Phase::StepComplete, Phase::StepFailed, Phase::Terminated];
+        self.allow(function, &STATUS_PHASES)
+            .err()
+            .unwrap_or(Status::Ok)
     }
 
     fn get_state(&mut self) -> Result<Box<dyn Any + Send>, Status> {
@@ -657,6 +747,11 @@ impl<M: Model> Slave for Instance<M> {
             let mut model = M::new();
             model.read_state(&mut r)?;
             r.end()?;
+            if !matches!(phase, Phase::Instantiated | Phase::InitializationMode) {
+                if let Some(bad) = model.non_finite_output() {
+                    return Err(format!("the serialized FMU state gives {bad}"));
+                }
+            }
             Ok::<_, String>(Snapshot { model, phase, time })
         })();
         match parsed {

@@ -1,6 +1,6 @@
 //! `FootShank.fmu`: the leg of `crate::foot_shank` behind the FMI layer.
 
-use crate::fmi2::instance::{Model, StepError};
+use crate::fmi2::instance::{first_non_finite_output, Model, StepError};
 use crate::fmi2::state;
 use crate::fmi2::variables::ModelInfo;
 use crate::foot_shank::{
@@ -269,6 +269,32 @@ impl Model for FootShank {
         m
     }
 
+    /// One pass over what every output is made of; the named culprit only if one is not finite.
+    fn non_finite_output(&mut self) -> Option<String> {
+        let quick = self.initialized
+            && self.geometry().is_some_and(|g| {
+                let k = g.kinematics;
+                let (foot, ankle) = Leg::joint_angles(&k);
+                let sum = g.l_mt
+                    + g.dl_mt * self.omega1
+                    + k.theta2
+                    + foot
+                    + ankle
+                    + Leg::moment_arm(&k)
+                    + self.leg.ground_reaction_at(&k, self.omega1, self.alpha1)
+                    + self.leg.knee_height(&k)
+                    + self.theta1
+                    + self.omega1;
+                sum.is_finite()
+            })
+            && self.acceleration_now().is_ok_and(f64::is_finite);
+        if quick {
+            None
+        } else {
+            first_non_finite_output(self)
+        }
+    }
+
     fn get_real(&mut self, r: u32) -> f64 {
         self.sync_before_initialization();
         let s = self.leg.segments;
@@ -283,10 +309,7 @@ impl Model for FootShank {
                 vr::FOOTANGLE => foot,
                 vr::ANKLEANGLE => ankle,
                 vr::R_MT => Leg::moment_arm(&k),
-                vr::GRF => self
-                    .leg
-                    .ground_reaction(self.theta1, self.omega1, self.alpha1)
-                    .ok()?,
+                vr::GRF => self.leg.ground_reaction_at(&k, self.omega1, self.alpha1),
                 _ => self.leg.knee_height(&k),
             })
         };

@@ -1,6 +1,7 @@
 //! `MusculotendonUnit.fmu`: the MT unit of `crate::musculotendon` behind the FMI layer.
 
-use crate::fmi2::instance::{Model, StepError};
+use crate::curves::{Curve, ParallelElastic, Tendon};
+use crate::fmi2::instance::{first_non_finite_output, Model, StepError};
 use crate::fmi2::state;
 use crate::fmi2::variables::ModelInfo;
 use crate::musculotendon::{
@@ -100,13 +101,18 @@ impl MusculotendonUnit {
         if let Some(c) = self.known_configuration() {
             return c;
         }
-        if !self.initialized {
-            let lambda_mt = self.unit.lambda_mt(self.time);
-            if let Ok(lce) = isometric_equilibrium(self.params(), lambda_mt, self.unit.activation) {
-                self.unit.lambda_ce = lce;
+        // Before initialization ends, outputs show the isometric start for the inputs as they
+        // are, without moving the state (reads change nothing a state snapshot holds).
+        let c = if self.initialized {
+            self.unit.configuration(self.time)
+        } else {
+            let mut start = self.unit.clone();
+            let lambda_mt = start.lambda_mt(self.time);
+            if let Ok(lce) = isometric_equilibrium(self.params(), lambda_mt, start.activation) {
+                start.lambda_ce = lce;
             }
-        }
-        let c = self.unit.configuration(self.time);
+            start.configuration(self.time)
+        };
         self.cache = Some(c);
         if self.initialized {
             self.known = Some((KnownAt::of(&self.unit, self.time), c));
@@ -117,14 +123,62 @@ impl MusculotendonUnit {
     /// Places `unit`'s CE at its isometric equilibrium for its length at the current time.
     fn equilibrate(&self, unit: &mut Musculotendon) -> Result<(), String> {
         let l = unit.input.at(self.time);
-        unit.equilibrate(self.time)
-            .map_err(|EquilibriumError::TooLong { force }| {
-                format!(
-                    "l_MT = {l} m is too long: the series elastic element would carry {force:.4} F_iso, more than the contractile element holds at activation {}; no isometric start exists",
-                    unit.activation
-                )
-            })
+        let a = unit.activation;
+        unit.equilibrate(self.time).map_err(|e| match e {
+            EquilibriumError::TooLong { force } => format!(
+                "l_MT = {l} m is too long: the series elastic element would carry {force:.4} F_iso, more than the contractile element holds at activation {a}; no isometric start exists"
+            ),
+            EquilibriumError::TooWeak => format!(
+                "activation = {a} is too low for an isometric start at l_MT = {l} m: even slack, the series elastic element carries its floor force 1e-3 F_iso (Eq. 10), more than the contractile element holds at this activation; start at a higher activation (about 2e-3 or more) and lower it after initialization"
+            ),
+        })
     }
+}
+
+/// Output `r` (any output of the model description) in configuration `c`; `stored` gives the
+/// energies stored in tendon, SE and PE, per F_iso · l_Mopt.
+fn output(c: &Configuration, p: &Parameters, stored: impl Fn() -> (f64, f64, f64), r: u32) -> f64 {
+    let energy = p.max_isometric_force * p.optimal_fiber_length;
+    match r {
+        vr::F_MT => c.phi_t * p.max_isometric_force,
+        vr::LAMBDA_MT => c.lambda_mt,
+        vr::LAMBDA_M => c.lambda_m(),
+        vr::LAMBDA_CE => c.lambda_ce,
+        vr::DER_LAMBDA_CE => c.lambda_ce_rate(p),
+        vr::LAMBDA_SE => c.lambda_se,
+        vr::LAMBDA_T => c.lambda_t(),
+        vr::PHI_T => c.phi_t,
+        vr::PHI_SE => c.phi_se,
+        vr::PHI_PE => c.phi_pe(),
+        vr::PHI_CE => c.phi_ce(),
+        vr::V_CE => c.v_ce,
+        vr::EPSILON_T => c.tendon_strain,
+        vr::L_CE => c.lambda_ce * p.optimal_fiber_length,
+        vr::E_T => stored().0 * energy,
+        vr::E_SE => stored().1 * energy,
+        vr::E_PE => stored().2 * energy,
+        _ => unreachable!("value reference {r} is checked by the FMI layer"),
+    }
+}
+
+/// Whether every output in `c` is finite, cheaply (the check after every step). A sum is
+/// finite only if each term is. Two outputs are bounded rather than evaluated: φ_CE =
+/// a·φ_CEL·φ_CEV(v_CE) ≤ 1.4 for finite λ_CE and v_CE, and E_SE per F_iso·l_Mopt is linear in
+/// λ_SE and φ_SE (Eq. 9's exponential is φ_SE + 0.1 above the floor) with coefficients below
+/// 1, so a finite (φ_SE + |λ_SE|)·F_iso·l_Mopt bounds it. `tests` checks the implication.
+fn outputs_finite(c: &Configuration, p: &Parameters) -> bool {
+    let energy = p.max_isometric_force * p.optimal_fiber_length;
+    let tendon = p.tendon_slack() * Tendon.integral(c.tendon_strain);
+    let pe = ParallelElastic.integral(c.lambda_m());
+    let sum = c.phi_t * p.max_isometric_force
+        + (c.lambda_mt + c.lambda_m() + c.lambda_ce + c.lambda_se + c.lambda_t())
+        + c.lambda_ce_rate(p)
+        + (c.phi_t + c.phi_se + c.phi_pe())
+        + c.v_ce
+        + c.tendon_strain
+        + c.lambda_ce * p.optimal_fiber_length
+        + (tendon + pe + c.phi_se + c.lambda_se.abs()) * energy;
+    sum.is_finite()
 }
 
 impl Model for MusculotendonUnit {
@@ -157,7 +211,6 @@ impl Model for MusculotendonUnit {
 
     fn get_real(&mut self, r: u32) -> f64 {
         let p = *self.params();
-        let energy = p.max_isometric_force * p.optimal_fiber_length;
         match r {
             vr::TIME => self.time,
             vr::L_MT => self.unit.input.at(self.time),
@@ -169,28 +222,19 @@ impl Model for MusculotendonUnit {
             vr::TOLERANCE => self.tolerance,
             _ => {
                 let c = self.configuration();
-                let stored = || c.stored_energy(p.tendon_slack());
-                match r {
-                    vr::F_MT => c.phi_t * p.max_isometric_force,
-                    vr::LAMBDA_MT => c.lambda_mt,
-                    vr::LAMBDA_M => c.lambda_m(),
-                    vr::LAMBDA_CE => c.lambda_ce,
-                    vr::DER_LAMBDA_CE => c.lambda_ce_rate(&p),
-                    vr::LAMBDA_SE => c.lambda_se,
-                    vr::LAMBDA_T => c.lambda_t(),
-                    vr::PHI_T => c.phi_t,
-                    vr::PHI_SE => c.phi_se,
-                    vr::PHI_PE => c.phi_pe(),
-                    vr::PHI_CE => c.phi_ce(),
-                    vr::V_CE => c.v_ce,
-                    vr::EPSILON_T => c.tendon_strain,
-                    vr::L_CE => c.lambda_ce * p.optimal_fiber_length,
-                    vr::E_T => stored().0 * energy,
-                    vr::E_SE => stored().1 * energy,
-                    vr::E_PE => stored().2 * energy,
-                    _ => unreachable!("value reference {r} is checked by the FMI layer"),
-                }
+                output(&c, &p, || c.stored_energy(p.tendon_slack()), r)
             }
+        }
+    }
+
+    /// One cheap pass over the configuration; the culprit is named only when there is one.
+    fn non_finite_output(&mut self) -> Option<String> {
+        let p = *self.params();
+        let c = self.configuration();
+        if outputs_finite(&c, &p) {
+            None
+        } else {
+            first_non_finite_output(self)
         }
     }
 
@@ -317,8 +361,12 @@ impl Model for MusculotendonUnit {
 
     fn write_state(&self, w: &mut state::Writer) {
         let u = &self.unit;
-        // The configuration now, if known, so the restored instance continues from it.
-        let known = self.known_configuration();
+        // The configuration now, if known, so the restored instance continues from it. Before
+        // initialization ends it is only a view of the inputs, rebuilt on the next read.
+        let known = self
+            .initialized
+            .then(|| self.known_configuration())
+            .flatten();
         for x in [
             u.params.max_isometric_force,
             u.params.optimal_fiber_length,
@@ -416,6 +464,102 @@ impl Model for MusculotendonUnit {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::fmi2::variables::{Causality, Kind};
+
+    /// Every Real output and local of the model description (checked below).
+    const OUTPUTS: [u32; 17] = [
+        vr::F_MT,
+        vr::LAMBDA_MT,
+        vr::LAMBDA_M,
+        vr::LAMBDA_CE,
+        vr::DER_LAMBDA_CE,
+        vr::LAMBDA_SE,
+        vr::LAMBDA_T,
+        vr::PHI_T,
+        vr::PHI_SE,
+        vr::PHI_PE,
+        vr::PHI_CE,
+        vr::V_CE,
+        vr::EPSILON_T,
+        vr::L_CE,
+        vr::E_T,
+        vr::E_SE,
+        vr::E_PE,
+    ];
+
+    #[test]
+    fn the_output_list_is_the_model_descriptions() {
+        let mut declared: Vec<u32> = interface::INFO
+            .variables
+            .iter()
+            .filter(|v| {
+                v.kind == Kind::Real && matches!(v.causality, Causality::Output | Causality::Local)
+            })
+            .map(|v| v.vr)
+            .collect();
+        let mut listed = OUTPUTS.to_vec();
+        declared.sort();
+        listed.sort();
+        assert_eq!(listed, declared);
+    }
+
+    #[test]
+    fn the_quick_check_passes_only_configurations_whose_outputs_are_all_finite() {
+        let mut m = started(None, Some(0.31));
+        m.do_step(0.0, 1e-3).unwrap();
+        let (p0, c0) = (*m.params(), m.configuration());
+        assert!(outputs_finite(&c0, &p0));
+        let extremes = [
+            0.0,
+            -1.0,
+            1e-300,
+            1e100,
+            1e154,
+            1e200,
+            -1e300,
+            1e308,
+            f64::INFINITY,
+            f64::NAN,
+        ];
+        let mut passed = 0;
+        for (i, &x) in extremes.iter().enumerate() {
+            for field in 0..9 {
+                let (mut c, mut p) = (c0, p0);
+                let slot = [
+                    &mut c.lambda_mt,
+                    &mut c.lambda_ce,
+                    &mut c.lambda_se,
+                    &mut c.tendon_strain,
+                    &mut c.phi_t,
+                    &mut c.phi_se,
+                    &mut c.v_ce,
+                    &mut p.max_isometric_force,
+                    &mut p.max_velocity,
+                ];
+                *slot.into_iter().nth(field).unwrap() = x;
+                p.optimal_fiber_length = if i % 2 == 0 {
+                    p0.optimal_fiber_length
+                } else {
+                    1e150
+                };
+                let stored = c.stored_energy(p.tendon_slack());
+                let all = OUTPUTS
+                    .iter()
+                    .all(|&r| output(&c, &p, || stored, r).is_finite());
+                if outputs_finite(&c, &p) {
+                    passed += 1;
+                    assert!(
+                        all,
+                        "field {field} = {x}: the quick check passed a non-finite output"
+                    );
+                }
+            }
+        }
+        assert!(
+            passed > 10,
+            "the check is not trivially false ({passed} passed)"
+        );
+    }
 
     fn started(set_before_exit: Option<f64>, set_after_exit: Option<f64>) -> MusculotendonUnit {
         let mut m = MusculotendonUnit::new();
