@@ -179,7 +179,11 @@ fn mt_unit_starts_within_micrometres_of_its_shortest_length() {
 fn mt_unit_refuses_a_start_at_an_activation_of_1e_minus_6_and_says_why() {
     let (f, s) = mtu_at(0.3028, 1e-6);
     assert_eq!(s, ERROR, "{:?}", f.log());
-    f.assert_logged(&["activation = 0.000001", "too low for an isometric start", "floor force"]);
+    f.assert_logged(&[
+        "activation = 0.000001",
+        "too low for an isometric start",
+        "floor force",
+    ]);
     let (f, s) = mtu_at(0.3028, 2e-3);
     assert_eq!(s, OK, "activation 2e-3: {:?}", f.log());
 }

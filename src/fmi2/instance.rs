@@ -31,6 +31,11 @@ pub trait Model: Clone + Send + 'static {
     /// Whether `set_real` and `set_integer` check a value before they change anything, so a
     /// refusal leaves the model as it was; if not, the layer sets on a copy.
     const SETTERS_REFUSE_IN_PLACE: bool = false;
+    /// Whether `do_step` and `set_real` in step mode themselves refuse, unchanged, a result
+    /// with a non-finite output (Discard for a step, an error for a set); if not, the layer
+    /// runs those calls on a copy and checks it with [`Model::non_finite_output`]. Leaving
+    /// initialization and deserializing are checked by the layer either way.
+    const CHECKS_OWN_OUTPUTS: bool = false;
     /// A model at the start values of its model description.
     fn new() -> Self;
     fn get_real(&mut self, vr: u32) -> f64;
@@ -292,7 +297,7 @@ impl<M: Model> Instance<M> {
                 let v = self.lookup(function, r, kind)?;
                 self.check_settable(function, v)?;
             }
-            if self.phase != Phase::StepComplete {
+            if self.phase != Phase::StepComplete || M::CHECKS_OWN_OUTPUTS {
                 return self.apply_all(
                     function,
                     vr,
@@ -650,19 +655,24 @@ impl<M: Model> Slave for Instance<M> {
             return self.fail(Status::Error, F, &why);
         }
         // A model is unchanged by a step that fails (the contract of Model::do_step); one
-        // that would end with a non-finite output is discarded from a copy.
-        let mut candidate = self.model.clone();
-        let stepped = candidate.do_step(self.time, h).and_then(|warning| {
-            match candidate.non_finite_output() {
-                Some(bad) => Err(StepError::Discard(format!(
-                    "the step from t = {t} s over {h} s would end with {bad}"
-                ))),
-                None => Ok(warning),
+        // that would end with a non-finite output is discarded, by the model or from a copy.
+        let stepped = if M::CHECKS_OWN_OUTPUTS {
+            self.model.do_step(self.time, h)
+        } else {
+            let mut candidate = self.model.clone();
+            let stepped = candidate.do_step(self.time, h).and_then(|warning| {
+                match candidate.non_finite_output() {
+                    Some(bad) => Err(StepError::Discard(format!(
+                        "the step from t = {t} s over {h} s would end with {bad}"
+                    ))),
+                    None => Ok(warning),
+                }
+            });
+            if stepped.is_ok() {
+                self.model = candidate;
             }
-        });
-        if stepped.is_ok() {
-            self.model = candidate;
-        }
+            stepped
+        };
         match stepped {
             Ok(warning) => {
                 self.time = t + h;

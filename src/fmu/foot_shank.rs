@@ -132,12 +132,17 @@ impl FootShank {
 
     /// θ̈1 at the current state and force.
     fn acceleration_now(&mut self) -> Result<f64, OutOfReach> {
+        Ok(self.acceleration_parts()?.at(self.force))
+    }
+
+    /// θ̈1 at the current state as a function of the force, cached.
+    fn acceleration_parts(&mut self) -> Result<Acceleration, OutOfReach> {
         let a = match self.motion {
             Some(a) => a,
             None => self.leg.acceleration_parts(self.theta1, self.omega1)?,
         };
         self.motion = Some(a);
-        Ok(a.at(self.force))
+        Ok(a)
     }
 
     /// Drops what follows from the state and parameters after either changed.
@@ -166,6 +171,17 @@ impl FootShank {
             vr::F_MT => {
                 if !x.is_finite() {
                     return Err(format!("F_MT = {x} N is not finite"));
+                }
+                // Of the outputs only der(omega1) depends on the force.
+                if self.initialized {
+                    if let Ok(a) = self.acceleration_parts() {
+                        if !a.at(x).is_finite() {
+                            return Err(format!(
+                                "F_MT = {x} N would make der(omega1) = {}",
+                                a.at(x)
+                            ));
+                        }
+                    }
                 }
                 self.force = x;
             }
@@ -225,6 +241,9 @@ impl Model for FootShank {
 
     /// `apply_real` and `set_integer` check before they assign.
     const SETTERS_REFUSE_IN_PLACE: bool = true;
+    /// `do_step` checks its end state; of the inputs only `F_MT` can be set in step mode,
+    /// and `apply_real` checks the one output it moves.
+    const CHECKS_OWN_OUTPUTS: bool = true;
 
     fn new() -> Self {
         let leg = Leg {
@@ -459,6 +478,13 @@ impl Model for FootShank {
         let (y, dy) = integrator
             .advance_quick_first(&mut trials, &BS32, &DP54, &mut motion, t, h, y0, dy0)
             .map_err(reach)?;
+        let before = (
+            self.motion,
+            self.geometry,
+            [self.theta1, self.omega1, self.alpha1, self.force, self.time],
+            self.integrator,
+            self.trials,
+        );
         // The last evaluation was at the end of the step unless that step was rejected.
         let end = motion.last.filter(|(at, _, _)| *at == y);
         self.motion = end.map(|(_, _, a)| a);
@@ -470,6 +496,17 @@ impl Model for FootShank {
         self.integrator = integrator;
         self.trials = trials;
         self.time = t + h;
+        if let Some(bad) = self.non_finite_output() {
+            let (motion, geometry, [theta1, omega1, alpha1, force, time], integrator, trials) =
+                before;
+            (self.motion, self.geometry, self.integrator, self.trials) =
+                (motion, geometry, integrator, trials);
+            [self.theta1, self.omega1, self.alpha1, self.force, self.time] =
+                [theta1, omega1, alpha1, force, time];
+            return Err(StepError::Discard(format!(
+                "the step from t = {t} s over {h} s would end with {bad}"
+            )));
+        }
         Ok(None)
     }
 

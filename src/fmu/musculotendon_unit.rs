@@ -120,6 +120,47 @@ impl MusculotendonUnit {
         c
     }
 
+    /// Sets one Real after checking it; on refusal nothing changes.
+    fn assign(&mut self, r: u32, x: f64) -> Result<(), String> {
+        // Every arm checks before it assigns, so a refusal changes nothing.
+        match r {
+            vr::L_MT => {
+                let l = self.check_length(x)?;
+                if self.start_pending {
+                    let mut started = self.unit.clone();
+                    started.input.length = l;
+                    started.input.rate = 0.0;
+                    self.equilibrate(&mut started)?;
+                    self.unit = started;
+                    self.start_pending = false;
+                }
+                self.unit.input.length = l;
+                self.unit.input.set_at = self.time;
+                self.length_given = true;
+            }
+            vr::ACTIVATION => {
+                if !(x > 0.0 && x <= 1.0) {
+                    return Err(format!("activation = {x} must be in (0, 1]"));
+                }
+                self.unit.activation = x;
+            }
+            vr::F_ISO => self.unit.params.max_isometric_force = positive("F_iso", "N", x)?,
+            vr::L_MOPT => self.unit.params.optimal_fiber_length = positive("l_Mopt", "m", x)?,
+            vr::L_T0 => self.unit.params.tendon_slack_length = positive("l_T0", "m", x)?,
+            vr::V_MAX => self.unit.params.max_velocity = positive("v_max", "1/s", x)?,
+            vr::TOLERANCE => {
+                if !(x > 0.0 && x < 1.0) {
+                    return Err(format!("tolerance = {x} must be in (0, 1)"));
+                }
+                self.tolerance = x;
+                self.unit.set_tolerance(x);
+            }
+            _ => return Err(format!("value reference {r} is not settable")),
+        }
+        self.cache = None;
+        Ok(())
+    }
+
     /// Places `unit`'s CE at its isometric equilibrium for its length at the current time.
     fn equilibrate(&self, unit: &mut Musculotendon) -> Result<(), String> {
         let l = unit.input.at(self.time);
@@ -186,8 +227,10 @@ impl Model for MusculotendonUnit {
         &interface::INFO
     }
 
-    /// `set_real` checks before it assigns.
+    /// `set_real` checks before it assigns, or restores what it assigned.
     const SETTERS_REFUSE_IN_PLACE: bool = true;
+    /// `do_step` checks its end configuration, `set_real` in step mode the new one.
+    const CHECKS_OWN_OUTPUTS: bool = true;
 
     fn new() -> Self {
         let params = Parameters {
@@ -239,43 +282,44 @@ impl Model for MusculotendonUnit {
     }
 
     fn set_real(&mut self, r: u32, x: f64) -> Result<(), String> {
-        // Every arm checks before it assigns, so a refusal changes nothing.
-        match r {
-            vr::L_MT => {
-                let l = self.check_length(x)?;
-                if self.start_pending {
-                    let mut started = self.unit.clone();
-                    started.input.length = l;
-                    started.input.rate = 0.0;
-                    self.equilibrate(&mut started)?;
-                    self.unit = started;
-                    self.start_pending = false;
-                }
-                self.unit.input.length = l;
-                self.unit.input.set_at = self.time;
-                self.length_given = true;
-            }
-            vr::ACTIVATION => {
-                if !(x > 0.0 && x <= 1.0) {
-                    return Err(format!("activation = {x} must be in (0, 1]"));
-                }
-                self.unit.activation = x;
-            }
-            vr::F_ISO => self.unit.params.max_isometric_force = positive("F_iso", "N", x)?,
-            vr::L_MOPT => self.unit.params.optimal_fiber_length = positive("l_Mopt", "m", x)?,
-            vr::L_T0 => self.unit.params.tendon_slack_length = positive("l_T0", "m", x)?,
-            vr::V_MAX => self.unit.params.max_velocity = positive("v_max", "1/s", x)?,
-            vr::TOLERANCE => {
-                if !(x > 0.0 && x < 1.0) {
-                    return Err(format!("tolerance = {x} must be in (0, 1)"));
-                }
-                self.tolerance = x;
-                self.unit.set_tolerance(x);
-            }
-            _ => return Err(format!("value reference {r} is not settable")),
+        if !self.initialized {
+            return self.assign(r, x);
         }
-        self.cache = None;
-        Ok(())
+        // In step mode only inputs can be set: the new configuration is solved now (the next
+        // read needs it anyway) and refused, with the inputs as they were, if an output of it
+        // is not finite.
+        let u = &self.unit;
+        let before = (
+            (u.input, u.activation, u.lambda_ce, u.lambda_se),
+            (
+                self.cache,
+                self.known,
+                self.length_given,
+                self.start_pending,
+            ),
+        );
+        self.assign(r, x)?;
+        let c = self.configuration();
+        if outputs_finite(&c, self.params()) {
+            return Ok(());
+        }
+        let bad = first_non_finite_output(self).unwrap_or_default();
+        let u = &mut self.unit;
+        (
+            (u.input, u.activation, u.lambda_ce, u.lambda_se),
+            (
+                self.cache,
+                self.known,
+                self.length_given,
+                self.start_pending,
+            ),
+        ) = before;
+        let name = interface::INFO
+            .variables
+            .iter()
+            .find(|v| v.vr == r)
+            .map_or("?", |v| v.name);
+        Err(format!("{name} = {x} would make {bad}"))
     }
 
     fn exit_initialization(&mut self, time: f64) -> Result<(), String> {
@@ -334,6 +378,8 @@ impl Model for MusculotendonUnit {
 
     fn do_step(&mut self, t: f64, h: f64) -> Result<Option<String>, StepError> {
         let start = self.known_configuration();
+        let u = &self.unit;
+        let before = (u.lambda_ce, u.lambda_se, u.integrator, u.trials);
         let (report, end) = self.unit.step(t, h, start).map_err(|e| {
             StepError::Discard(format!(
                 "l_MT = {:.6} m at t = {:.6} s (extrapolated with dl_MT/dt = {} m/s) is below the shortest admissible {:.6} m",
@@ -343,6 +389,14 @@ impl Model for MusculotendonUnit {
                 self.params().min_mt_length()
             ))
         })?;
+        if !outputs_finite(&end, self.params()) {
+            let u = &mut self.unit;
+            (u.lambda_ce, u.lambda_se, u.integrator, u.trials) = before;
+            return Err(StepError::Discard(format!(
+                "the step from t = {t} s over {h} s would end with a non-finite output (λ_CE = {}, λ_SE = {}, φ_T = {})",
+                end.lambda_ce, end.lambda_se, end.phi_t
+            )));
+        }
         self.start_pending = false;
         self.time = t + h;
         self.unit.input.length = self.unit.input.at(self.time);
