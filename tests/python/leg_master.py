@@ -3,63 +3,29 @@
 The leg logs through master.py's recorder, like the muscle, so a test can read what it said.
 """
 
-import itertools
 from ctypes import c_double, c_int, c_uint
 
 import numpy as np
-from fmpy.fmi1 import FMICallException
-from fmpy.fmi2 import FMU2Slave
 
-from master import CALLBACKS, LOG
+from master import Instance
 
 # The outputs the FMU promises, in the order of its interface description.
 LEG_OUTPUTS = ("l_MT", "v_MT", "theta1", "omega1", "theta2", "footAngle", "ankleAngle", "r_MT",
                "GRF", "kneeHeight")
 
-_instance_numbers = itertools.count()
 
-
-class Leg:
+class Leg(Instance):
     """One instance of the foot–shank FMU."""
 
-    def __init__(self, fmu, guid=None):
-        md = fmu.model_description
-        self.vr = {v.name: v.valueReference for v in md.modelVariables}
-        self.instance_name = f"leg{next(_instance_numbers)}"
-        self.slave = FMU2Slave(guid=md.guid if guid is None else guid,
-                               modelIdentifier=md.coSimulation.modelIdentifier,
-                               unzipDirectory=fmu.unzipdir, instanceName=self.instance_name)
-        try:
-            self.slave.instantiate(callbacks=CALLBACKS, loggingOn=True)
-        except Exception:
-            self.slave.freeLibrary()
-            raise
-        self.time = None  # the current communication point, once initialized
-
-    # --- variables
-
-    def get(self, name):
-        return self.slave.getReal([self.vr[name]])[0]
+    prefix = "leg"
 
     def get_all(self, names=LEG_OUTPUTS):
-        return dict(zip(names, self.slave.getReal([self.vr[n] for n in names])))
-
-    def set(self, **values):
-        self.slave.setReal([self.vr[n] for n in values], list(values.values()))
-
-    def get_integer(self, name):
-        return self.slave.getInteger([self.vr[name]])[0]
-
-    def set_integer(self, **values):
-        self.slave.setInteger([self.vr[n] for n in values], list(values.values()))
+        return super().get_all(names)
 
     def set_force(self, F_MT, rate):
         """F_MT and its time derivative: inside a step the FMU extrapolates F_MT linearly."""
         self.set(F_MT=F_MT)
         self.slave.setRealInputDerivatives([self.vr["F_MT"]], [1], [rate])
-
-    def log(self):
-        return [entry[1:] for entry in LOG if entry[0] == self.instance_name]
 
     # --- life cycle
 
@@ -75,11 +41,6 @@ class Leg:
         self.slave.exitInitializationMode()
         self.time = start_time
 
-    def step(self, step_size):
-        """One step from the current time, with the inputs as they are."""
-        self.slave.doStep(self.time, step_size)
-        self.time += step_size
-
     def run(self, stop_time, step_size, names=LEG_OUTPUTS):
         """Fixed steps to stop_time with the input as it is; outputs at every communication point."""
         n = int(round((stop_time - self.time) / step_size))
@@ -92,13 +53,6 @@ class Leg:
                 self.slave.doStep(t, step_size)
         self.time = times[-1]
         return times, samples
-
-    def free(self):
-        try:
-            self.slave.terminate()
-        except FMICallException:
-            pass  # an instance left in the error state may refuse to terminate; free it anyway
-        self.slave.freeInstance()
 
 
 class _Calls:

@@ -42,13 +42,17 @@ addLoggerProxy(byref(CALLBACKS))
 _instance_numbers = itertools.count()
 
 
-class MTU:
-    """One instance of the musculotendon-unit FMU."""
+class Instance:
+    """One co-simulation instance of an FMU extracted by conftest.py, variables by name.
+
+    Subclasses name the instances (`prefix`) and add the calls of their model."""
+
+    prefix = "fmu"
 
     def __init__(self, fmu, guid=None):
         md = fmu.model_description
         self.vr = {v.name: v.valueReference for v in md.modelVariables}
-        self.instance_name = f"mtu{next(_instance_numbers)}"
+        self.instance_name = f"{self.prefix}{next(_instance_numbers)}"
         self.slave = FMU2Slave(guid=md.guid if guid is None else guid,
                                modelIdentifier=md.coSimulation.modelIdentifier,
                                unzipDirectory=fmu.unzipdir, instanceName=self.instance_name)
@@ -70,6 +74,50 @@ class MTU:
     def set(self, **values):
         self.slave.setReal([self.vr[n] for n in values], list(values.values()))
 
+    def get_integer(self, name):
+        return self.slave.getInteger([self.vr[name]])[0]
+
+    def set_integer(self, **values):
+        self.slave.setInteger([self.vr[n] for n in values], list(values.values()))
+
+    def log(self):
+        return [entry[1:] for entry in LOG if entry[0] == self.instance_name]
+
+    # --- life cycle
+
+    def step(self, step_size):
+        """One step from the current time, with the inputs as they are."""
+        self.slave.doStep(self.time, step_size)
+        self.time += step_size
+
+    def get_state(self):
+        return self.slave.getFMUstate(), self.time
+
+    def set_state(self, saved):
+        state, self.time = saved
+        self.slave.setFMUstate(state)
+
+    def serialize(self, saved):
+        state, time = saved
+        return self.slave.serializeFMUstate(state), time
+
+    def deserialize(self, serialized):
+        blob, time = serialized
+        return self.slave.deSerializeFMUstate(blob), time
+
+    def free(self):
+        try:
+            self.slave.terminate()
+        except FMICallException:
+            pass  # an instance left in the error state may refuse to terminate; free it anyway
+        self.slave.freeInstance()
+
+
+class MTU(Instance):
+    """One instance of the musculotendon-unit FMU."""
+
+    prefix = "mtu"
+
     def set_length(self, l_MT, rate):
         """l_MT and its time derivative: inside a step the FMU extrapolates l_MT linearly."""
         self.set(l_MT=l_MT)
@@ -78,11 +126,6 @@ class MTU:
     def force_rate(self):
         return self.slave.getRealOutputDerivatives([self.vr["F_MT"]], [1])[0]
 
-    def log(self):
-        return [entry[1:] for entry in LOG if entry[0] == self.instance_name]
-
-    # --- life cycle
-
     def initialize(self, l_MT, start_time=0.0, tolerance=None, **start_values):
         """Sets start values in initialization mode; the FMU solves the equilibrium on exit."""
         self.slave.setupExperiment(tolerance=tolerance, startTime=start_time)
@@ -90,11 +133,6 @@ class MTU:
         self.set(l_MT=l_MT, **start_values)
         self.slave.exitInitializationMode()
         self.time = start_time
-
-    def step(self, step_size):
-        """One step from the current time, with the inputs as they are."""
-        self.slave.doStep(self.time, step_size)
-        self.time += step_size
 
     def run(self, length, rate, stop_time, step_size, names=("F_MT",), with_force_rate=False):
         """Fixed steps from the current time to stop_time, prescribing l_MT = length(t).
@@ -118,25 +156,3 @@ class MTU:
                 self.slave.doStep(t, step_size)
         self.time = times[-1]
         return times, samples
-
-    def get_state(self):
-        return self.slave.getFMUstate(), self.time
-
-    def set_state(self, saved):
-        state, self.time = saved
-        self.slave.setFMUstate(state)
-
-    def serialize(self, saved):
-        state, time = saved
-        return self.slave.serializeFMUstate(state), time
-
-    def deserialize(self, serialized):
-        blob, time = serialized
-        return self.slave.deSerializeFMUstate(blob), time
-
-    def free(self):
-        try:
-            self.slave.terminate()
-        except FMICallException:
-            pass  # an instance left in the error state may refuse to terminate; free it anyway
-        self.slave.freeInstance()
