@@ -153,8 +153,10 @@ impl QuickTrials {
 }
 
 /// Smallest internal step, relative to the interval, before a step is accepted as it is.
-const MIN_STEP_FRACTION: f64 = 1e-9;
-const MAX_STEPS: usize = 100_000;
+/// Every accepted step covers at least half of it and at most log_5(1/fraction) rejections
+/// come between two accepted ones, so an interval always ends, in at most about 2.6e7
+/// trials however the model behaves (a normal interval takes one to ten).
+const MIN_STEP_FRACTION: f64 = 1e-6;
 
 impl Integrator {
     pub fn new(tolerance: f64) -> Self {
@@ -185,8 +187,8 @@ impl Integrator {
         let t_end = t0 + h;
         let mut t = t0;
         let min_step = h * MIN_STEP_FRACTION;
-        let mut proposed = self.step_hint.min(h);
-        for _ in 0..MAX_STEPS {
+        let mut proposed = self.step_hint.min(h).max(min_step);
+        loop {
             let remaining = t_end - t;
             if remaining <= min_step * 0.5 {
                 break;
@@ -223,7 +225,7 @@ impl Integrator {
                 proposed = if last {
                     proposed.max(step * factor)
                 } else {
-                    step * factor
+                    (step * factor).max(min_step)
                 };
                 if last {
                     break;
@@ -455,5 +457,38 @@ mod tests {
             integ.advance(&BS32, &mut Failing, 0.0, 1.0, [0.0], [1.0]),
             Err("out of domain")
         );
+    }
+
+    /// dy/dt = 1: the state at the end of the interval tells whether it was reached.
+    struct Ramp;
+    impl Rhs<1> for Ramp {
+        type Error = &'static str;
+        fn eval(&mut self, _t: f64, _y: &[f64; 1]) -> Result<[f64; 1], &'static str> {
+            Ok([1.0])
+        }
+    }
+
+    #[test]
+    fn an_interval_always_ends_even_with_an_impossible_tolerance_or_step_hint() {
+        // A restored state may hold any tolerance and hint; neither may stop a step short.
+        for (tolerance, hint) in [
+            (0.0, f64::INFINITY),
+            (1e-8, 0.0),
+            (0.0, 0.0),
+            (f64::NAN, 1.0),
+        ] {
+            let mut integ = Integrator {
+                tolerance,
+                step_hint: hint,
+            };
+            let (y, _) = integ
+                .advance(&BS32, &mut Ramp, 0.0, 1e-3, [0.0], [1.0])
+                .unwrap();
+            assert!(
+                (y[0] - 1e-3).abs() < 1e-15,
+                "tolerance {tolerance}, hint {hint}: y = {}",
+                y[0]
+            );
+        }
     }
 }
