@@ -618,7 +618,13 @@ impl<M: Model> Slave for Instance<M> {
             }
             for (&r, slot) in vr.iter().zip(out.iter_mut()) {
                 match self.model.output_derivative(r) {
-                    Ok(d) => *slot = d,
+                    Ok(d) if d.is_finite() => *slot = d,
+                    Ok(d) => {
+                        let why = format!(
+                            "the derivative of value reference {r} is {d}: an input derivative is too large"
+                        );
+                        return Err(self.fail(Status::Error, F, &why));
+                    }
                     Err(why) => return Err(self.fail(Status::Error, F, &why)),
                 }
             }
@@ -675,7 +681,9 @@ impl<M: Model> Slave for Instance<M> {
         };
         match stepped {
             Ok(warning) => {
-                self.time = t + h;
+                // The model stepped from the layer's time, not the master's (they agree to
+                // the tolerance of the check above), so both clocks stay the same.
+                self.time += h;
                 self.last_successful_time = self.time;
                 match warning {
                     Some(w) => self.fail(Status::Warning, F, &w),
@@ -725,6 +733,9 @@ impl<M: Model> Slave for Instance<M> {
     }
 
     fn update_state(&mut self, state: &mut (dyn Any + Send)) -> Status {
+        if let Err(s) = self.allow("fmi2GetFMUstate", &Self::ANY_BUT_ERROR) {
+            return s;
+        }
         let snapshot = self.snapshot();
         match state.downcast_mut::<Snapshot<M>>() {
             Some(s) => {
@@ -754,6 +765,9 @@ impl<M: Model> Slave for Instance<M> {
             let mut r = state::Reader::open(M::info(), bytes)?;
             let phase = phase_from(r.get_u8()?)?;
             let time = r.get_f64()?;
+            if !time.is_finite() {
+                return Err(format!("the serialized FMU state holds the time {time}"));
+            }
             let mut model = M::new();
             model.read_state(&mut r)?;
             r.end()?;

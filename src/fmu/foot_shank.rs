@@ -560,8 +560,21 @@ impl Model for FootShank {
         if x.iter().enumerate().any(|(i, v)| !v.is_finite() && i != 24) {
             return Err("the serialized FMU state holds non-finite values".into());
         }
-        if !(0..=QuickTrials::MAX_BACKOFF as i32).contains(&failures) || wait < 0 {
+        let longest_wait = (1 << QuickTrials::MAX_BACKOFF) - 1;
+        if !(0..=QuickTrials::MAX_BACKOFF as i32).contains(&failures)
+            || !(0..=longest_wait).contains(&wait)
+        {
             return Err("the serialized FMU state holds an impossible integrator schedule".into());
+        }
+        // What the setters would refuse, a restored state may not hold either: positive
+        // masses (0, 4) and lengths (2, 6), path factors (11, 13), the rest of Table 3 and g
+        // not negative, whole legs, a tolerance in (0, 1), a positive step hint.
+        let positive = [0, 2, 4, 6, 11, 13].iter().all(|&i| x[i] > 0.0);
+        let non_negative = [1, 3, 5, 7, 8, 9, 10, 16].iter().all(|&i| x[i] >= 0.0);
+        let legs = x[14] >= 1.0 && x[14].fract() == 0.0 && x[14] <= i32::MAX as f64;
+        let integrator = x[23] > 0.0 && x[23] < 1.0 && x[24] > 0.0;
+        if !(positive && non_negative && legs && integrator) {
+            return Err("the serialized FMU state holds values no FootShank can have".into());
         }
         self.trials = QuickTrials {
             failures: failures as u32,
@@ -608,9 +621,13 @@ impl Model for FootShank {
         };
         self.initialized = flags & 2 != 0;
         self.invalidate();
-        self.leg
-            .kinematics(self.theta1)
-            .map_err(|_| "the serialized θ1 is outside the geometry".to_string())?;
+        // Before initialization ends, parameters set one by one may be inconsistent for a
+        // while (θ1 follows theta1_start on the next read); after it θ1 is in the geometry.
+        if self.initialized {
+            self.leg
+                .kinematics(self.theta1)
+                .map_err(|_| "the serialized θ1 is outside the geometry".to_string())?;
+        }
         Ok(())
     }
 }

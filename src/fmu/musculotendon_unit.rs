@@ -131,6 +131,8 @@ impl MusculotendonUnit {
                     started.input.length = l;
                     started.input.rate = 0.0;
                     self.equilibrate(&mut started)?;
+                    // The equilibrium is isometric; a derivative the master set stays.
+                    started.input.rate = self.unit.input.rate;
                     self.unit = started;
                     self.start_pending = false;
                 }
@@ -458,7 +460,10 @@ impl Model for MusculotendonUnit {
         }
         let (failures, wait) = (r.get_i32()?, r.get_i32()?);
         let flags = r.get_u8()?;
-        if !(0..=QuickTrials::MAX_BACKOFF as i32).contains(&failures) || wait < 0 {
+        let longest_wait = (1 << QuickTrials::MAX_BACKOFF) - 1;
+        if !(0..=QuickTrials::MAX_BACKOFF as i32).contains(&failures)
+            || !(0..=longest_wait).contains(&wait)
+        {
             return Err("the serialized FMU state holds an impossible integrator schedule".into());
         }
         self.cache = None;
@@ -490,7 +495,10 @@ impl Model for MusculotendonUnit {
             .iter()
             .enumerate()
             .all(|(i, v)| v.is_finite() || i == 9 || i == 11 || i >= 14);
-        if !finite || x[..4].iter().any(|&v| v <= 0.0) {
+        // What the setters would refuse, a restored state may not hold either.
+        let in_unit = |v: f64| v > 0.0 && v < 1.0;
+        let settable = x[4] > 0.0 && x[4] <= 1.0 && in_unit(x[10]) && in_unit(x[12]) && x[11] > 0.0;
+        if !finite || !settable || x[..4].iter().any(|&v| v <= 0.0) {
             return Err(
                 "the serialized FMU state holds values no MusculotendonUnit can have".into(),
             );

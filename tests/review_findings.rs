@@ -1,0 +1,71 @@
+//! Call sequences an independent review of the FMI layer and the models found mishandled;
+//! each test fails on the code before its fix.
+
+mod common;
+
+use common::*;
+
+/// A state serialized before initialization, with parameters that are inconsistent for the
+/// moment (as they may be while a master sets them one by one), deserializes again.
+#[test]
+fn a_leg_state_taken_while_parameters_are_being_set_round_trips() {
+    let f = Fmu::new(Which::Leg);
+    assert_eq!(f.setup(0.0), OK);
+    assert_eq!(f.set_real(&[f.which.vr("l_shank")], &[0.1]), OK);
+    let (s, st) = f.get_state();
+    assert_eq!(s, OK);
+    let blob = f.serialize(st).expect("serializes");
+    let (s, back) = f.deserialize(&blob);
+    assert_eq!(s, OK, "{:?}", f.log());
+    assert_eq!(f.set_state(back), OK);
+    assert_eq!(f.free_state(back), OK);
+    assert_eq!(f.free_state(st), OK);
+}
+
+/// A master that sets inputs only in step mode may give the length's derivative first: the
+/// start equilibrium solved at the first length keeps it.
+#[test]
+fn the_muscle_keeps_an_input_derivative_set_before_its_first_length() {
+    let run = |derivative_first: bool| {
+        let mut f = Fmu::new(Which::Mtu);
+        assert_eq!(f.setup(0.0), OK);
+        assert_eq!(f.enter(), OK);
+        assert_eq!(f.exit(), OK);
+        let l = f.which.vr("l_MT");
+        if derivative_first {
+            assert_eq!(f.set_derivative(l, 0.05), OK);
+            assert_eq!(f.set_real(&[l], &[0.30]), OK);
+        } else {
+            assert_eq!(f.set_real(&[l], &[0.30]), OK);
+            assert_eq!(f.set_derivative(l, 0.05), OK);
+        }
+        assert_eq!(f.do_step(1e-3), OK);
+        f.get_real(&[l]).1[0]
+    };
+    let (a, b) = (run(true), run(false));
+    assert!(
+        (a - (0.30 + 0.05e-3)).abs() < 1e-15,
+        "derivative first: l_MT = {a}"
+    );
+    assert_eq!(a, b);
+}
+
+/// An input derivative so large that an output derivative overflows is not answered with
+/// an infinity and fmi2OK.
+#[test]
+fn an_overflowing_output_derivative_is_refused() {
+    let mut f = Fmu::new(Which::Mtu);
+    f.init();
+    let l = f.which.vr("l_MT");
+    assert_eq!(f.set_derivative(l, 1e308), OK);
+    for name in ["lambda_MT", "F_MT"] {
+        let (s, d) = f.output_derivative(f.which.vr(name));
+        assert!(
+            s == ERROR || (s == OK && d.is_finite()),
+            "{name}: status {s}, {d}"
+        );
+    }
+    let (s, _) = f.output_derivative(f.which.vr("lambda_MT"));
+    assert_eq!(s, ERROR, "1e308 / l_Mopt overflows");
+    f.assert_logged(&["fmi2GetRealOutputDerivatives", "too large"]);
+}
