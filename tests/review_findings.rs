@@ -69,3 +69,26 @@ fn an_overflowing_output_derivative_is_refused() {
     assert_eq!(s, ERROR, "1e308 / l_Mopt overflows");
     f.assert_logged(&["fmi2GetRealOutputDerivatives", "too large"]);
 }
+
+/// A state freed and then freed again through a stale copy of its handle is refused even
+/// when a new state took its place (an allocator hands freed memory straight back).
+#[test]
+fn a_stale_state_handle_never_reaches_a_newer_state() {
+    let mut f = Fmu::new(Which::Mtu);
+    f.init();
+    for _ in 0..100 {
+        let (s, a) = f.get_state();
+        assert_eq!(s, OK);
+        assert_eq!(f.free_state(a), OK);
+        let (s, b) = f.get_state();
+        assert_eq!(s, OK);
+        assert_eq!(
+            f.free_state(a),
+            ERROR,
+            "the stale handle freed the new state"
+        );
+        assert_eq!(f.set_state(a), ERROR);
+        assert_eq!(f.set_state(b), OK, "the new state is still there");
+        assert_eq!(f.free_state(b), OK);
+    }
+}

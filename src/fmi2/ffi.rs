@@ -526,36 +526,49 @@ no_status!(fmi2GetStringStatus, *mut *const c_char);
 type BoxedState = Box<dyn Any + Send>;
 
 /// Every FMU state this library handed out and not yet freed, with the component that made
-/// it. A state pointer is used only while it is in here, so a state freed twice, used after
-/// its free or after its instance's, or a pointer that was never a state is refused instead
-/// of dereferenced; and fmi2FreeInstance frees the states its instance made (FMI 2.0: it
-/// "frees all the allocated memory").
-static LIVE_STATES: Mutex<Vec<(usize, usize)>> = Mutex::new(Vec::new());
+/// it. The master holds an opaque handle, a number never handed out twice, not an address:
+/// a state freed twice, used after its free or after its instance's, or a value that never
+/// was a state is refused (nothing the master passes is dereferenced as a state), even where
+/// the allocator reuses memory; and fmi2FreeInstance frees the states its instance made
+/// (FMI 2.0: it "frees all the allocated memory").
+struct LiveStates {
+    next: usize,
+    states: Vec<(usize, usize, BoxedState)>,
+}
 
-fn live_states() -> std::sync::MutexGuard<'static, Vec<(usize, usize)>> {
+static LIVE_STATES: Mutex<LiveStates> = Mutex::new(LiveStates {
+    next: 1,
+    states: Vec::new(),
+});
+
+fn live_states() -> std::sync::MutexGuard<'static, LiveStates> {
     LIVE_STATES.lock().unwrap_or_else(|e| e.into_inner())
 }
 
-fn is_live(state: Fmi2FmuState) -> bool {
-    live_states().iter().any(|&(p, _)| p == state as usize)
+/// Runs `f` on the live state behind `handle`; None if there is none.
+fn with_state<R>(handle: Fmi2FmuState, f: impl FnOnce(&mut BoxedState) -> R) -> Option<R> {
+    let mut live = live_states();
+    let entry = live.states.iter_mut().find(|e| e.0 == handle as usize)?;
+    Some(f(&mut entry.2))
 }
 
 /// Hands a new state to the master, owned by component `c`.
 fn hand_out(c: Fmi2Component, state: BoxedState) -> Fmi2FmuState {
-    let p = Box::into_raw(Box::new(state)) as Fmi2FmuState;
-    live_states().push((p as usize, c as usize));
-    p
+    let mut live = live_states();
+    let handle = live.next;
+    live.next += 1;
+    live.states.push((handle, c as usize, state));
+    handle as Fmi2FmuState
 }
 
-/// Frees a live state; false (and nothing done) if `state` is not one.
-unsafe fn take_back(state: Fmi2FmuState) -> bool {
+/// Frees a live state; false (and nothing done) if `handle` is not one.
+fn take_back(handle: Fmi2FmuState) -> bool {
     let mut live = live_states();
-    match live.iter().position(|&(p, _)| p == state as usize) {
+    match live.states.iter().position(|e| e.0 == handle as usize) {
         Some(i) => {
-            live.swap_remove(i);
+            let freed = live.states.swap_remove(i);
             drop(live);
-            // SAFETY: made by `hand_out` and, being live, not freed yet.
-            drop(unsafe { Box::from_raw(state as *mut BoxedState) });
+            drop(freed);
             true
         }
         None => false,
@@ -564,20 +577,15 @@ unsafe fn take_back(state: Fmi2FmuState) -> bool {
 
 /// Frees every state component `c` made.
 fn free_states_of(c: Fmi2Component) {
-    let mine: Vec<usize> = {
+    let mine: Vec<_> = {
         let mut live = live_states();
-        let mine = live
-            .iter()
-            .filter(|e| e.1 == c as usize)
-            .map(|e| e.0)
-            .collect();
-        live.retain(|e| e.1 != c as usize);
+        let (mine, rest) = std::mem::take(&mut live.states)
+            .into_iter()
+            .partition(|e| e.1 == c as usize);
+        live.states = rest;
         mine
     };
-    for p in mine {
-        // SAFETY: made by `hand_out`, just removed from the live list.
-        drop(unsafe { Box::from_raw(p as *mut BoxedState) });
-    }
+    drop(mine);
 }
 
 macro_rules! not_live {
@@ -600,11 +608,8 @@ pub unsafe extern "C" fn fmi2GetFMUstate(c: Fmi2Component, state: *mut Fmi2FmuSt
                 return null_arg!(s, F, "FMUstate");
             }
             if !(*state).is_null() {
-                if !is_live(*state) {
-                    return not_live!(s, F);
-                }
-                let existing = &mut **((*state) as *mut BoxedState);
-                return s.update_state(existing);
+                return with_state(*state, |existing| s.update_state(&mut **existing))
+                    .unwrap_or_else(|| not_live!(s, F));
             }
             match s.get_state() {
                 Ok(snapshot) => {
@@ -627,10 +632,7 @@ pub unsafe extern "C" fn fmi2SetFMUstate(c: Fmi2Component, state: Fmi2FmuState) 
             if state.is_null() {
                 return null_arg!(s, F, "FMUstate");
             }
-            if !is_live(state) {
-                return not_live!(s, F);
-            }
-            s.set_state(&**(state as *const BoxedState))
+            with_state(state, |saved| s.set_state(&**saved)).unwrap_or_else(|| not_live!(s, F))
         })
     }
 }
@@ -671,10 +673,10 @@ pub unsafe extern "C" fn fmi2SerializedFMUstateSize(
             if state.is_null() || size.is_null() {
                 return null_arg!(s, F, "FMUstate or size");
             }
-            if !is_live(state) {
+            let Some(serialized) = with_state(state, |saved| s.serialize_state(&**saved)) else {
                 return not_live!(s, F);
-            }
-            match s.serialize_state(&**(state as *const BoxedState)) {
+            };
+            match serialized {
                 Ok(bytes) => {
                     *size = bytes.len();
                     Status::Ok
@@ -700,10 +702,10 @@ pub unsafe extern "C" fn fmi2SerializeFMUstate(
             if state.is_null() {
                 return null_arg!(s, F, "FMUstate");
             }
-            if !is_live(state) {
+            let Some(serialized) = with_state(state, |saved| s.serialize_state(&**saved)) else {
                 return not_live!(s, F);
-            }
-            let data = match s.serialize_state(&**(state as *const BoxedState)) {
+            };
+            let data = match serialized {
                 Ok(data) => data,
                 Err(status) => return status,
             };
