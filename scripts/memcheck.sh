@@ -4,7 +4,7 @@
 # with --leak-check=full: any leak or memory error fails.
 #
 #   bash scripts/memcheck.sh                 # the full counts: 10000 cycles, 1000000 steps
-#   bash scripts/memcheck.sh 2000 200000     # what CI runs (valgrind makes the full run ~6 min)
+#   bash scripts/memcheck.sh 2000 200000     # quicker (the full counts take about 1 min under valgrind)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cycles=${1:-10000}

@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # Every test: Rust unit and integration tests, then the Python suite against the packaged FMUs,
-# then the fuzzer for a fixed budget and the memory check at reduced counts.
+# then the fuzzer for a fixed budget and the memory check at the full counts (about 1 min).
 #   FUZZ_SECONDS=600 bash scripts/test.sh                     # a longer fuzzing budget
-#   MEMCHECK_CYCLES=10000 MEMCHECK_STEPS=1000000 bash scripts/test.sh   # the full memory check
+#   MEMCHECK_CYCLES=2000 MEMCHECK_STEPS=200000 bash scripts/test.sh   # a quicker memory check
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
@@ -13,4 +13,4 @@ cargo run --release -q -- package
 cargo test --release
 .venv/bin/python -m pytest tests/python -q
 cargo run --release -q --example fuzz_calls -- --seconds "${FUZZ_SECONDS:-60}"
-bash scripts/memcheck.sh "${MEMCHECK_CYCLES:-2000}" "${MEMCHECK_STEPS:-200000}"
+bash scripts/memcheck.sh "${MEMCHECK_CYCLES:-10000}" "${MEMCHECK_STEPS:-1000000}"
