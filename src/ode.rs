@@ -136,6 +136,9 @@ pub struct Integrator {
     pub tolerance: f64,
     /// Internal step size to try first, carried from the last accepted step.
     pub step_hint: f64,
+    /// Whether the last call ran out of trials and took the rest of its interval in one step
+    /// that did not meet the tolerance (the model reports a warning). Not part of any state.
+    pub missed_tolerance: bool,
 }
 
 /// When [`Integrator::advance_quick_first`] next tries its quick pair.
@@ -153,16 +156,18 @@ impl QuickTrials {
 }
 
 /// Smallest internal step, relative to the interval, before a step is accepted as it is.
-/// Every accepted step covers at least half of it and at most log_5(1/fraction) rejections
-/// come between two accepted ones, so an interval always ends, in at most about 2.6e7
-/// trials however the model behaves (a normal interval takes one to ten).
-const MIN_STEP_FRACTION: f64 = 1e-6;
+const MIN_STEP_FRACTION: f64 = 1e-9;
+/// Trials per interval (a normal one takes one to ten). When they run out, the rest of the
+/// interval is taken in one step whatever its error, so every call ends at t + h in bounded
+/// time, and `missed_tolerance` says so.
+const MAX_TRIALS: usize = 100_000;
 
 impl Integrator {
     pub fn new(tolerance: f64) -> Self {
         Integrator {
             tolerance,
             step_hint: f64::INFINITY,
+            missed_tolerance: false,
         }
     }
 
@@ -188,10 +193,17 @@ impl Integrator {
         let mut t = t0;
         let min_step = h * MIN_STEP_FRACTION;
         let mut proposed = self.step_hint.min(h).max(min_step);
+        self.missed_tolerance = false;
+        let mut trials = 0;
         loop {
             let remaining = t_end - t;
             if remaining <= min_step * 0.5 {
                 break;
+            }
+            trials += 1;
+            let forced = trials > MAX_TRIALS;
+            if forced {
+                proposed = remaining;
             }
             let last = proposed >= remaining * (1.0 - 1e-12);
             let step = if last { remaining } else { proposed };
@@ -200,7 +212,7 @@ impl Integrator {
             // interval: only at the smallest step is the failure the model's answer.
             let (k, y_new) = match Self::stages(pair, f, t, step, t_next, &y, &dy) {
                 Ok(stages) => stages,
-                Err(e) if step <= min_step => return Err(e),
+                Err(e) if step <= min_step || forced => return Err(e),
                 Err(_) => {
                     proposed = (step * 0.25).max(min_step);
                     continue;
@@ -215,7 +227,8 @@ impl Integrator {
             } else {
                 0.9 * err.powf(exponent)
             };
-            if err <= 1.0 || step <= min_step {
+            if err <= 1.0 || step <= min_step || forced {
+                self.missed_tolerance |= forced && err > 1.0;
                 t = t_next;
                 y = y_new;
                 f.project(&mut y);
@@ -278,6 +291,7 @@ impl Integrator {
         y: [f64; N],
         dy: [f64; N],
     ) -> Result<([f64; N], [f64; N]), F::Error> {
+        self.missed_tolerance = false;
         if trials.wait > 0 {
             trials.wait -= 1;
         } else {
@@ -480,10 +494,14 @@ mod tests {
             let mut integ = Integrator {
                 tolerance,
                 step_hint: hint,
+                missed_tolerance: false,
             };
             let (y, _) = integ
                 .advance(&BS32, &mut Ramp, 0.0, 1e-3, [0.0], [1.0])
                 .unwrap();
+            if tolerance == 0.0 {
+                assert!(integ.missed_tolerance, "an impossible tolerance is reported");
+            }
             assert!(
                 (y[0] - 1e-3).abs() < 1e-15,
                 "tolerance {tolerance}, hint {hint}: y = {}",

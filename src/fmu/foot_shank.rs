@@ -507,7 +507,9 @@ impl Model for FootShank {
                 "the step from t = {t} s over {h} s would end with {bad}"
             )));
         }
-        Ok(None)
+        Ok(integrator
+            .missed_tolerance
+            .then(|| super::missed_tolerance(t, h, integrator.tolerance)))
     }
 
     fn write_state(&self, w: &mut state::Writer) {
@@ -613,6 +615,7 @@ impl Model for FootShank {
         self.integrator = Integrator {
             tolerance: x[23],
             step_hint: x[24],
+            missed_tolerance: false,
         };
         self.leg.torque_model = if flags & 1 != 0 {
             TorqueModel::VirtualWork

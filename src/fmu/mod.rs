@@ -25,3 +25,10 @@ pub fn instantiate(guid: &str, sink: LogSink, logging_on: bool) -> Result<Box<dy
         Err(sink)
     }
 }
+
+/// The warning of a step that ran out of internal trials (see `ode::MAX_TRIALS`).
+pub(crate) fn missed_tolerance(t: f64, h: f64, tolerance: f64) -> String {
+    format!(
+        "the step from t = {t} s over {h} s did not meet the tolerance {tolerance}: its last internal step was taken as it was (try a shorter communication step or a larger tolerance)"
+    )
+}

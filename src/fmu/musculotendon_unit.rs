@@ -407,12 +407,18 @@ impl Model for MusculotendonUnit {
         self.known = Some((KnownAt::of(&self.unit, self.time), end));
         let entered = report.rupture && !self.in_rupture;
         self.in_rupture = report.rupture;
-        Ok(entered.then(|| {
-            format!(
+        let mut warnings = Vec::new();
+        if entered {
+            warnings.push(format!(
                 "between t = {t} s and {} s the SE force exceeded 1.4 × the isometric force of the CE: v_CE held at its fastest lengthening 2.5 (the thesis' rupture, §4.2.2)",
                 t + h
-            )
-        }))
+            ));
+        }
+        let integrator = self.unit.integrator;
+        if integrator.missed_tolerance {
+            warnings.push(super::missed_tolerance(t, h, integrator.tolerance));
+        }
+        Ok((!warnings.is_empty()).then(|| warnings.join("; ")))
     }
 
     fn write_state(&self, w: &mut state::Writer) {
