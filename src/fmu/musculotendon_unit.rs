@@ -301,6 +301,11 @@ impl Model for MusculotendonUnit {
             ),
         );
         self.assign(r, x)?;
+        // The configuration a step ended with (a master setting the length the step ended
+        // at) was checked then.
+        if self.known_configuration().is_some() {
+            return Ok(());
+        }
         let c = self.configuration();
         if outputs_finite(&c, self.params()) {
             return Ok(());
