@@ -500,7 +500,10 @@ mod tests {
                 .advance(&BS32, &mut Ramp, 0.0, 1e-3, [0.0], [1.0])
                 .unwrap();
             if tolerance == 0.0 {
-                assert!(integ.missed_tolerance, "an impossible tolerance is reported");
+                assert!(
+                    integ.missed_tolerance,
+                    "an impossible tolerance is reported"
+                );
             }
             assert!(
                 (y[0] - 1e-3).abs() < 1e-15,
