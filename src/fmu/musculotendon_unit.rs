@@ -84,40 +84,50 @@ impl MusculotendonUnit {
 
     /// The configuration at `time` if it is known without solving: `cache`, or `known`
     /// where nothing it depends on has changed since.
-    fn known_configuration(&self) -> Option<Configuration> {
-        self.cache.or_else(|| {
-            let (at, c) = self.known?;
+    fn known_configuration(&self) -> Option<&Configuration> {
+        self.cache.as_ref().or_else(|| {
+            let (at, c) = self.known.as_ref()?;
             let u = &self.unit;
-            let unchanged = at == KnownAt::of(u, self.time)
+            let unchanged = *at == KnownAt::of(u, self.time)
                 && c.activation == u.activation
                 && c.lambda_ce == u.lambda_ce;
             unchanged.then_some(c)
         })
     }
 
-    /// The configuration now. Before initialization ends, the CE is placed at its isometric
-    /// equilibrium for the current inputs, so initial unknowns are the values the FMU starts with.
-    fn configuration(&mut self) -> Configuration {
-        if let Some(c) = self.known_configuration() {
-            return c;
-        }
-        // Before initialization ends, outputs show the isometric start for the inputs as they
-        // are, without moving the state (reads change nothing a state snapshot holds).
-        let c = if self.initialized {
-            self.unit.configuration(self.time)
-        } else {
-            let mut start = self.unit.clone();
-            let lambda_mt = start.lambda_mt(self.time);
-            if let Ok(lce) = isometric_equilibrium(self.params(), lambda_mt, start.activation) {
-                start.lambda_ce = lce;
+    /// The configuration now, solved at most once per state. Before initialization ends, the
+    /// CE is placed at its isometric equilibrium for the current inputs, so initial unknowns
+    /// are the values the FMU starts with.
+    fn configuration(&mut self) -> &Configuration {
+        if self.cache.is_none() {
+            let c = match self.known_configuration() {
+                Some(c) => *c,
+                None => self.solve_configuration(),
+            };
+            self.cache = Some(c);
+            if self.initialized {
+                self.known = Some((KnownAt::of(&self.unit, self.time), c));
             }
-            start.configuration(self.time)
-        };
-        self.cache = Some(c);
-        if self.initialized {
-            self.known = Some((KnownAt::of(&self.unit, self.time), c));
         }
-        c
+        match &self.cache {
+            Some(c) => c,
+            None => unreachable!("the cache was filled above"),
+        }
+    }
+
+    /// The configuration now, solved; it changes nothing (reads change nothing a state
+    /// snapshot holds). Before initialization ends, outputs show the isometric start for the
+    /// inputs as they are.
+    fn solve_configuration(&self) -> Configuration {
+        if self.initialized {
+            return self.unit.configuration(self.time);
+        }
+        let mut start = self.unit.clone();
+        let lambda_mt = start.lambda_mt(self.time);
+        if let Ok(lce) = isometric_equilibrium(self.params(), lambda_mt, start.activation) {
+            start.lambda_ce = lce;
+        }
+        start.configuration(self.time)
     }
 
     /// Sets one Real after checking it; on refusal nothing changes.
@@ -267,7 +277,7 @@ impl Model for MusculotendonUnit {
             vr::TOLERANCE => self.tolerance,
             _ => {
                 let c = self.configuration();
-                output(&c, &p, || c.stored_energy(p.tendon_slack()), r)
+                output(c, &p, || c.stored_energy(p.tendon_slack()), r)
             }
         }
     }
@@ -275,8 +285,7 @@ impl Model for MusculotendonUnit {
     /// One cheap pass over the configuration; the culprit is named only when there is one.
     fn non_finite_output(&mut self) -> Option<String> {
         let p = *self.params();
-        let c = self.configuration();
-        if outputs_finite(&c, &p) {
+        if outputs_finite(self.configuration(), &p) {
             None
         } else {
             first_non_finite_output(self)
@@ -289,16 +298,12 @@ impl Model for MusculotendonUnit {
         }
         // In step mode only inputs can be set: the new configuration is solved now (the next
         // read needs it anyway) and refused, with the inputs as they were, if an output of it
-        // is not finite.
+        // is not finite. `known` is untouched until then, and while initialized `cache` is
+        // only ever `known`'s configuration, so the inputs and flags are all there is to restore.
         let u = &self.unit;
         let before = (
             (u.input, u.activation, u.lambda_ce, u.lambda_se),
-            (
-                self.cache,
-                self.known,
-                self.length_given,
-                self.start_pending,
-            ),
+            (self.length_given, self.start_pending),
         );
         self.assign(r, x)?;
         // The configuration a step ended with (a master setting the length the step ended
@@ -306,20 +311,19 @@ impl Model for MusculotendonUnit {
         if self.known_configuration().is_some() {
             return Ok(());
         }
-        let c = self.configuration();
+        let c = self.unit.configuration(self.time);
         if outputs_finite(&c, self.params()) {
+            self.cache = Some(c);
+            self.known = Some((KnownAt::of(&self.unit, self.time), c));
             return Ok(());
         }
+        self.cache = Some(c);
         let bad = first_non_finite_output(self).unwrap_or_default();
+        self.cache = None;
         let u = &mut self.unit;
         (
             (u.input, u.activation, u.lambda_ce, u.lambda_se),
-            (
-                self.cache,
-                self.known,
-                self.length_given,
-                self.start_pending,
-            ),
+            (self.length_given, self.start_pending),
         ) = before;
         let name = interface::INFO
             .variables
@@ -369,8 +373,8 @@ impl Model for MusculotendonUnit {
 
     fn output_derivative(&mut self, r: u32) -> Result<f64, String> {
         let p = *self.params();
-        let c = self.configuration();
         let lambda_mt_rate = self.unit.input.rate / p.optimal_fiber_length;
+        let c = self.configuration();
         match r {
             vr::F_MT => {
                 Ok(p.max_isometric_force
@@ -384,7 +388,7 @@ impl Model for MusculotendonUnit {
     }
 
     fn do_step(&mut self, t: f64, h: f64) -> Result<Option<String>, StepError> {
-        let start = self.known_configuration();
+        let start = self.known_configuration().copied();
         let u = &self.unit;
         let before = (u.lambda_ce, u.lambda_se, u.integrator, u.trials);
         let (report, end) = self.unit.step(t, h, start).map_err(|e| {
@@ -580,7 +584,7 @@ mod tests {
     fn the_quick_check_passes_only_configurations_whose_outputs_are_all_finite() {
         let mut m = started(None, Some(0.31));
         m.do_step(0.0, 1e-3).unwrap();
-        let (p0, c0) = (*m.params(), m.configuration());
+        let (p0, c0) = (*m.params(), *m.configuration());
         assert!(outputs_finite(&c0, &p0));
         let extremes = [
             0.0,
