@@ -32,10 +32,29 @@ pub struct Segments {
 pub struct MusclePath {
     /// LMTL = 0.65
     pub shank_fraction: f64,
-    /// CMTA = π/18
-    pub angle: f64,
     /// FMTF = 1.07
     pub foot_factor: f64,
+    /// CMTA = π/18, with its sine and cosine: the heel's direction θ1 − angle then needs no
+    /// trigonometry of its own.
+    angle: f64,
+    angle_sin_cos: (f64, f64),
+}
+
+impl MusclePath {
+    pub fn new(shank_fraction: f64, angle: f64, foot_factor: f64) -> Self {
+        MusclePath {
+            shank_fraction,
+            foot_factor,
+            angle,
+            angle_sin_cos: angle.sin_cos(),
+        }
+    }
+    pub fn angle(&self) -> f64 {
+        self.angle
+    }
+    pub fn set_angle(&mut self, angle: f64) {
+        *self = MusclePath::new(self.shank_fraction, angle, self.foot_factor);
+    }
 }
 
 /// How the muscle force enters the equation of motion.
@@ -100,7 +119,10 @@ impl Leg {
         let ratio = s.foot_length / s.shank_length;
         let (s1, c1) = theta1.sin_cos();
         let c2 = -ratio * c1;
-        if !(theta1 > 0.0 && theta1 < std::f64::consts::PI) || !(c2.abs() < 1.0 - 1e-9) {
+        // One branch on all conditions (`&`, not `&&`): with sin and cos both needed before
+        // it, they become one sincos call, half the time of the two.
+        let within = (theta1 > 0.0) & (theta1 < std::f64::consts::PI) & (s1 > 0.0);
+        if !(within & (c2.abs() < 1.0 - 1e-9)) {
             return Err(OutOfReach { theta1 });
         }
         let theta2 = c2.acos();
@@ -127,7 +149,9 @@ impl Leg {
         let (l1, l2) = (s.foot_length, s.shank_length);
         let (a, b) = (p.shank_fraction * l2, p.foot_factor * l1);
         let (s1, c1, s2, c2) = (k.s1, k.c1, k.s2, k.c2);
-        let (sh, ch) = (k.theta1 - p.angle).sin_cos();
+        // sin and cos of θ1 − angle, the heel's direction from the toe.
+        let (sa, ca) = p.angle_sin_cos;
+        let (sh, ch) = (s1 * ca - c1 * sa, c1 * ca + s1 * sa);
         let x = l1 * c1 + a * c2 - b * ch;
         let y = l1 * s1 + a * s2 - b * sh;
         let dx = -l1 * s1 - a * s2 * k.g1 + b * sh;
@@ -249,7 +273,7 @@ impl Leg {
         let s = &self.segments;
         let (s1, c1) = (k.s1, k.c1);
         let foot_y = s.foot_com * (c1 * alpha - s1 * omega * omega);
-        let c = self.coordinates(&k);
+        let c = self.coordinates(k);
         let shank_y = c[1].1 * alpha + c[1].2 * omega * omega;
         let knee_y = c[2].1 * alpha + c[2].2 * omega * omega;
         s.foot_mass * (foot_y + s.gravity)
@@ -277,11 +301,7 @@ pub(crate) mod tests {
                 knee_mass: 15.15 + 51.22,
                 gravity: 9.81,
             },
-            path: MusclePath {
-                shank_fraction: 0.65,
-                angle: std::f64::consts::PI / 18.0,
-                foot_factor: 1.07,
-            },
+            path: MusclePath::new(0.65, std::f64::consts::PI / 18.0, 1.07),
             torque_model,
             legs: 2.0,
         }

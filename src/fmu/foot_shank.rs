@@ -56,6 +56,45 @@ impl Geometry {
             dl_mt,
         }
     }
+
+    /// The geometric output `r` at θ̇1 = `omega1`, θ̈1 = `alpha1`.
+    fn output(&self, leg: &Leg, omega1: f64, alpha1: f64, r: u32) -> f64 {
+        let k = &self.kinematics;
+        match r {
+            vr::L_MT => self.l_mt,
+            vr::V_MT => self.dl_mt * omega1,
+            vr::THETA2 => k.theta2,
+            vr::FOOTANGLE => Leg::joint_angles(k).0,
+            vr::ANKLEANGLE => Leg::joint_angles(k).1,
+            vr::R_MT => Leg::moment_arm(k),
+            vr::GRF => leg.ground_reaction_at(k, omega1, alpha1),
+            _ => leg.knee_height(k),
+        }
+    }
+
+    /// Whether every output is finite at this geometry, θ̇1 = `omega1`, θ̈1 = `alpha1` (for
+    /// GRF) and `der_omega1`, cheaply: θ1 is inside the geometry, so θ2, the joint angles and
+    /// r_MT are bounded; the rest enter a sum, which is finite only if each term is.
+    fn outputs_finite(&self, leg: &Leg, omega1: f64, alpha1: f64, der_omega1: f64) -> bool {
+        let k = &self.kinematics;
+        let sum = self.l_mt
+            + self.dl_mt * omega1
+            + leg.ground_reaction_at(k, omega1, alpha1)
+            + leg.knee_height(k)
+            + omega1
+            + der_omega1;
+        sum.is_finite()
+    }
+}
+
+/// The geometry at θ1, computed once per state into `cache`. After initialization θ1 only
+/// holds values the geometry accepted (steps that leave it are discarded); before,
+/// parameters set one by one may be inconsistent for a while.
+fn geometry<'a>(cache: &'a mut Option<Geometry>, leg: &Leg, theta1: f64) -> Option<&'a Geometry> {
+    if cache.is_none() {
+        *cache = Some(Geometry::new(leg, leg.kinematics(theta1).ok()?));
+    }
+    cache.as_ref()
 }
 
 struct Motion<'a> {
@@ -119,15 +158,8 @@ impl FootShank {
         Ok((self.theta1_start, -self.v_knee_start / rate))
     }
 
-    /// The geometry at θ1, computed once per state. After initialization θ1 only holds
-    /// values the geometry accepted (steps that leave it are discarded); before, parameters
-    /// set one by one may be inconsistent for a while.
-    fn geometry(&mut self) -> Option<Geometry> {
-        if self.geometry.is_none() {
-            let kinematics = self.leg.kinematics(self.theta1).ok()?;
-            self.geometry = Some(Geometry::new(&self.leg, kinematics));
-        }
-        self.geometry
+    fn geometry(&mut self) -> Option<&Geometry> {
+        geometry(&mut self.geometry, &self.leg, self.theta1)
     }
 
     /// θ̈1 at the current state and force.
@@ -209,7 +241,7 @@ impl FootShank {
                 if !x.is_finite() {
                     return Err(format!("path_angle = {x} rad is not finite"));
                 }
-                self.leg.path.angle = x;
+                self.leg.path.set_angle(x);
             }
             vr::PATH_FOOT_FACTOR => {
                 self.leg.path.foot_factor = positive("path_foot_factor", "", x)?
@@ -259,11 +291,11 @@ impl Model for FootShank {
                 knee_mass: start::M_THIGH + start::M_HAT,
                 gravity: start::G,
             },
-            path: MusclePath {
-                shank_fraction: start::PATH_SHANK_FRACTION,
-                angle: start::PATH_ANGLE,
-                foot_factor: start::PATH_FOOT_FACTOR,
-            },
+            path: MusclePath::new(
+                start::PATH_SHANK_FRACTION,
+                start::PATH_ANGLE,
+                start::PATH_FOOT_FACTOR,
+            ),
             torque_model: TorqueModel::Thesis,
             legs: start::N_LEGS,
         };
@@ -288,25 +320,17 @@ impl Model for FootShank {
         m
     }
 
-    /// One pass over what every output is made of; the named culprit only if one is not finite.
+    /// One cheap pass ([`Geometry::outputs_finite`]); the culprit is named only if there is one.
     fn non_finite_output(&mut self) -> Option<String> {
         let quick = self.initialized
-            && self.geometry().is_some_and(|g| {
-                let k = g.kinematics;
-                let (foot, ankle) = Leg::joint_angles(&k);
-                let sum = g.l_mt
-                    + g.dl_mt * self.omega1
-                    + k.theta2
-                    + foot
-                    + ankle
-                    + Leg::moment_arm(&k)
-                    + self.leg.ground_reaction_at(&k, self.omega1, self.alpha1)
-                    + self.leg.knee_height(&k)
-                    + self.theta1
-                    + self.omega1;
-                sum.is_finite()
-            })
-            && self.acceleration_now().is_ok_and(f64::is_finite);
+            && match self.acceleration_now() {
+                Ok(der_omega1) => {
+                    geometry(&mut self.geometry, &self.leg, self.theta1).is_some_and(|g| {
+                        g.outputs_finite(&self.leg, self.omega1, self.alpha1, der_omega1)
+                    })
+                }
+                Err(_) => false,
+            };
         if quick {
             None
         } else {
@@ -316,22 +340,7 @@ impl Model for FootShank {
 
     fn get_real(&mut self, r: u32) -> f64 {
         self.sync_before_initialization();
-        let s = self.leg.segments;
-        let mut geometric = || -> Option<f64> {
-            let g = self.geometry()?;
-            let k = g.kinematics;
-            let (foot, ankle) = Leg::joint_angles(&k);
-            Some(match r {
-                vr::L_MT => g.l_mt,
-                vr::V_MT => g.dl_mt * self.omega1,
-                vr::THETA2 => k.theta2,
-                vr::FOOTANGLE => foot,
-                vr::ANKLEANGLE => ankle,
-                vr::R_MT => Leg::moment_arm(&k),
-                vr::GRF => self.leg.ground_reaction_at(&k, self.omega1, self.alpha1),
-                _ => self.leg.knee_height(&k),
-            })
-        };
+        let s = &self.leg.segments;
         match r {
             vr::TIME => self.time,
             vr::F_MT => self.force,
@@ -343,8 +352,9 @@ impl Model for FootShank {
             | vr::R_MT
             | vr::GRF
             | vr::KNEEHEIGHT => {
-                // Only while inconsistent parameters are being set in initialization mode.
-                geometric().unwrap_or(0.0)
+                // 0 only while inconsistent parameters are being set in initialization mode.
+                geometry(&mut self.geometry, &self.leg, self.theta1)
+                    .map_or(0.0, |g| g.output(&self.leg, self.omega1, self.alpha1, r))
             }
             vr::THETA1 => self.theta1,
             vr::OMEGA1 => self.omega1,
@@ -361,7 +371,7 @@ impl Model for FootShank {
             vr::M_HAT => self.m_thigh_hat.1,
             vr::G => s.gravity,
             vr::PATH_SHANK_FRACTION => self.leg.path.shank_fraction,
-            vr::PATH_ANGLE => self.leg.path.angle,
+            vr::PATH_ANGLE => self.leg.path.angle(),
             vr::PATH_FOOT_FACTOR => self.leg.path.foot_factor,
             vr::THETA1_START => self.theta1_start,
             vr::V_KNEE_START => self.v_knee_start,
@@ -440,9 +450,10 @@ impl Model for FootShank {
     }
 
     fn output_derivative(&mut self, r: u32) -> Result<f64, String> {
+        let omega1 = self.omega1;
         let g = self.geometry().ok_or("θ1 is outside the geometry")?;
         match r {
-            vr::L_MT => Ok(g.dl_mt * self.omega1),
+            vr::L_MT => Ok(g.dl_mt * omega1),
             vr::THETA1 => Ok(self.omega1),
             vr::OMEGA1 => self
                 .acceleration_now()
@@ -478,35 +489,32 @@ impl Model for FootShank {
         let (y, dy) = integrator
             .advance_quick_first(&mut trials, &BS32, &DP54, &mut motion, t, h, y0, dy0)
             .map_err(reach)?;
-        let before = (
-            self.motion,
-            self.geometry,
-            [self.theta1, self.omega1, self.alpha1, self.force, self.time],
-            self.integrator,
-            self.trials,
-        );
-        // The last evaluation was at the end of the step unless that step was rejected.
-        let end = motion.last.filter(|(at, _, _)| *at == y);
-        self.motion = end.map(|(_, _, a)| a);
-        self.geometry = end.map(|(_, k, _)| Geometry::new(&self.leg, k));
-        self.theta1 = y[0];
-        self.omega1 = y[1];
-        self.alpha1 = dy[1];
-        self.force += self.force_rate * h;
-        self.integrator = integrator;
-        self.trials = trials;
-        self.time = t + h;
-        if let Some(bad) = self.non_finite_output() {
-            let (motion, geometry, [theta1, omega1, alpha1, force, time], integrator, trials) =
-                before;
-            (self.motion, self.geometry, self.integrator, self.trials) =
-                (motion, geometry, integrator, trials);
-            [self.theta1, self.omega1, self.alpha1, self.force, self.time] =
-                [theta1, omega1, alpha1, force, time];
-            return Err(StepError::Discard(format!(
-                "the step from t = {t} s over {h} s would end with {bad}"
-            )));
+        // The last evaluation is at the end of the step (the last stage of the accepted one).
+        let (kinematics, motion) = match motion.last {
+            Some((at, k, a)) if at == y => (k, a),
+            _ => {
+                let k = self.leg.kinematics(y[0]).map_err(reach)?;
+                (k, self.leg.acceleration_parts_at(&k, y[1]))
+            }
+        };
+        let end = Geometry::new(&self.leg, kinematics);
+        let force = self.force + self.force_rate * h;
+        let commit = |m: &mut FootShank| {
+            (m.motion, m.geometry) = (Some(motion), Some(end));
+            [m.theta1, m.omega1, m.alpha1, m.force, m.time] = [y[0], y[1], dy[1], force, t + h];
+            (m.integrator, m.trials) = (integrator, trials);
+        };
+        // The quick check on the candidate; only where it fails, the full one on a copy.
+        if !end.outputs_finite(&self.leg, y[1], dy[1], motion.at(force)) {
+            let mut ended = self.clone();
+            commit(&mut ended);
+            if let Some(bad) = ended.non_finite_output() {
+                return Err(StepError::Discard(format!(
+                    "the step from t = {t} s over {h} s would end with {bad}"
+                )));
+            }
         }
+        commit(self);
         Ok(integrator
             .missed_tolerance
             .then(|| super::missed_tolerance(t, h, integrator.tolerance)))
@@ -528,7 +536,7 @@ impl Model for FootShank {
             self.m_thigh_hat.1,
             s.gravity,
             p.shank_fraction,
-            p.angle,
+            p.angle(),
             p.foot_factor,
             self.leg.legs,
             self.theta1_start,
@@ -596,11 +604,7 @@ impl Model for FootShank {
         self.m_thigh_hat = (x[8], x[9]);
         s.knee_mass = x[8] + x[9];
         s.gravity = x[10];
-        self.leg.path = MusclePath {
-            shank_fraction: x[11],
-            angle: x[12],
-            foot_factor: x[13],
-        };
+        self.leg.path = MusclePath::new(x[11], x[12], x[13]);
         self.leg.legs = x[14];
         [
             self.theta1_start,
