@@ -210,29 +210,39 @@ impl<M: Model> Instance<M> {
         self.logger.log(Status::Ok, 0, message);
     }
 
+    // The checks below are inlined into every call; each refusal is its own cold function,
+    // so the calls that pass (all of them, in a working master) carry none of the formatting.
+
     /// Refuses a call outside the phases the standard allows it in.
     #[inline]
     fn allow(&mut self, function: &str, phases: &[Phase]) -> Result<(), Status> {
         if phases.contains(&self.phase) {
             Ok(())
         } else {
-            Err(self.fail(
-                Status::Error,
-                function,
-                &format!("not allowed in state {:?}", self.phase),
-            ))
+            Err(self.refuse_in_phase(function))
         }
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn refuse_in_phase(&mut self, function: &str) -> Status {
+        let why = format!("not allowed in state {:?}", self.phase);
+        self.fail(Status::Error, function, &why)
     }
 
     #[inline]
     fn lookup(&mut self, function: &str, vr: u32, kind: Kind) -> Result<&'static Variable, Status> {
-        M::info().variable(vr, kind).ok_or_else(|| {
-            self.fail(
-                Status::Error,
-                function,
-                &format!("unknown {kind:?} value reference {vr}"),
-            )
-        })
+        match M::info().variable(vr, kind) {
+            Some(v) => Ok(v),
+            None => Err(self.refuse_unknown(function, vr, kind)),
+        }
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn refuse_unknown(&mut self, function: &str, vr: u32, kind: Kind) -> Status {
+        let why = format!("unknown {kind:?} value reference {vr}");
+        self.fail(Status::Error, function, &why)
     }
 
     #[inline]
@@ -240,12 +250,15 @@ impl<M: Model> Instance<M> {
         if a == b {
             Ok(())
         } else {
-            Err(self.fail(
-                Status::Error,
-                function,
-                &format!("{a} value references but {b} values"),
-            ))
+            Err(self.refuse_lengths(function, a, b))
         }
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn refuse_lengths(&mut self, function: &str, a: usize, b: usize) -> Status {
+        let why = format!("{a} value references but {b} values");
+        self.fail(Status::Error, function, &why)
     }
 
     #[inline]
@@ -253,12 +266,18 @@ impl<M: Model> Instance<M> {
         if v.settable_in(self.phase) {
             Ok(())
         } else {
-            let why = format!(
-                "{} ({:?}, {:?}) cannot be set in state {:?}",
-                v.name, v.causality, v.variability, self.phase
-            );
-            Err(self.fail(Status::Error, function, &why))
+            Err(self.refuse_setting(function, v))
         }
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn refuse_setting(&mut self, function: &str, v: &Variable) -> Status {
+        let why = format!(
+            "{} ({:?}, {:?}) cannot be set in state {:?}",
+            v.name, v.causality, v.variability, self.phase
+        );
+        self.fail(Status::Error, function, &why)
     }
 
     const READABLE: [Phase; 5] = [
@@ -382,13 +401,52 @@ impl<M: Model> Instance<M> {
     #[inline]
     fn check_order(&mut self, function: &str, order: &[i32]) -> Result<(), Status> {
         match order.iter().find(|&&o| o != 1) {
-            Some(o) => Err(self.fail(
-                Status::Error,
-                function,
-                &format!("derivative order {o} is not supported (only 1)"),
-            )),
+            Some(&o) => Err(self.refuse_order(function, o)),
             None => Ok(()),
         }
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn refuse_order(&mut self, function: &str, order: i32) -> Status {
+        let why = format!("derivative order {order} is not supported (only 1)");
+        self.fail(Status::Error, function, &why)
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn refuse_not_input(&mut self, v: &Variable) -> Status {
+        let why = format!("{} is not an input", v.name);
+        self.fail(Status::Error, "fmi2SetRealInputDerivatives", &why)
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn refuse_output_derivative(&mut self, vr: u32, d: f64) -> Status {
+        let why = format!(
+            "the derivative of value reference {vr} is {d}: an input derivative is too large"
+        );
+        self.fail(Status::Error, "fmi2GetRealOutputDerivatives", &why)
+    }
+
+    /// Says why `fmi2DoStep(t, h)` is refused (its checks pass in every working master).
+    #[cold]
+    #[inline(never)]
+    fn refuse_step(&mut self, t: f64, h: f64) -> Status {
+        let why = if !(h > 0.0) || !h.is_finite() {
+            format!("communicationStepSize = {h} must be positive and finite")
+        } else if !((t - self.time).abs() <= 1e-9 * (1.0 + self.time.abs())) {
+            format!(
+                "currentCommunicationPoint = {t} is not the current time {}",
+                self.time
+            )
+        } else {
+            format!(
+                "communicationStepSize = {h:e} is below the resolution of the time {:e}: t + h == t",
+                self.time
+            )
+        };
+        self.fail(Status::Error, "fmi2DoStep", &why)
     }
 
     fn snapshot(&self) -> Snapshot<M> {
@@ -581,11 +639,7 @@ impl<M: Model> Slave for Instance<M> {
             for &r in vr {
                 let v = self.lookup(F, r, Kind::Real)?;
                 if v.causality != Causality::Input {
-                    return Err(self.fail(
-                        Status::Error,
-                        F,
-                        &format!("{} is not an input", v.name),
-                    ));
+                    return Err(self.refuse_not_input(v));
                 }
             }
             self.apply_all(F, vr, values, true, |m, r, x| m.set_input_derivative(r, x))
@@ -619,12 +673,7 @@ impl<M: Model> Slave for Instance<M> {
             for (&r, slot) in vr.iter().zip(out.iter_mut()) {
                 match self.model.output_derivative(r) {
                     Ok(d) if d.is_finite() => *slot = d,
-                    Ok(d) => {
-                        let why = format!(
-                            "the derivative of value reference {r} is {d}: an input derivative is too large"
-                        );
-                        return Err(self.fail(Status::Error, F, &why));
-                    }
+                    Ok(d) => return Err(self.refuse_output_derivative(r, d)),
                     Err(why) => return Err(self.fail(Status::Error, F, &why)),
                 }
             }
@@ -638,27 +687,12 @@ impl<M: Model> Slave for Instance<M> {
         if let Err(s) = self.allow(F, &[Phase::StepComplete]) {
             return s;
         }
-        if !(h > 0.0) || !h.is_finite() {
-            return self.fail(
-                Status::Error,
-                F,
-                &format!("communicationStepSize = {h} must be positive and finite"),
-            );
-        }
-        let tol = 1e-9 * (1.0 + self.time.abs());
-        if !t.is_finite() || (t - self.time).abs() > tol {
-            let why = format!(
-                "currentCommunicationPoint = {t} is not the current time {}",
-                self.time
-            );
-            return self.fail(Status::Error, F, &why);
-        }
-        if self.time + h == self.time {
-            let why = format!(
-                "communicationStepSize = {h:e} is below the resolution of the time {:e}: t + h == t",
-                self.time
-            );
-            return self.fail(Status::Error, F, &why);
+        // The master's time is the instance's (to rounding), the step positive, finite and
+        // large enough to move the time.
+        let positive = h > 0.0 && h.is_finite();
+        let now = (t - self.time).abs() <= 1e-9 * (1.0 + self.time.abs());
+        if !(positive && now && self.time + h != self.time) {
+            return self.refuse_step(t, h);
         }
         // A model is unchanged by a step that fails (the contract of Model::do_step); one
         // that would end with a non-finite output is discarded, by the model or from a copy.
