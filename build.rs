@@ -3,8 +3,6 @@
 //! identifier, GUID, the variable table, value-reference and start-value constants.
 //! The XML is the one source of each FMU's interface; the Rust side cannot drift from it.
 
-use quick_xml::events::{BytesStart, Event};
-use quick_xml::Reader;
 use std::collections::{BTreeMap, BTreeSet, HashMap};
 use std::fmt::Write as _;
 use std::path::Path;
@@ -42,45 +40,16 @@ struct Description {
     initial_unknowns: Vec<Unknown>,
 }
 
-fn attrs(e: &BytesStart) -> HashMap<String, String> {
-    e.attributes()
-        .map(|a| {
-            let a = a.expect("malformed attribute");
-            let key = a.key.as_ref().to_string();
-            (
-                key,
-                a.normalized_value(quick_xml::XmlVersion::Implicit1_0)
-                    .expect("bad attribute value")
-                    .into_owned(),
-            )
-        })
-        .collect()
-}
+#[path = "src/app/xml_elements.rs"]
+mod xml_elements;
 
 fn parse(xml: &str, file: &str) -> Description {
-    let mut reader = Reader::from_str(xml);
     let mut d = Description::default();
-    let mut stack: Vec<String> = Vec::new();
     let mut current_unit = String::new();
     let mut current_type = String::new();
-    loop {
-        let event = reader
-            .read_event()
-            .unwrap_or_else(|e| panic!("{file}: XML error: {e}"));
-        let (e, empty) = match &event {
-            Event::Start(e) => (e.clone(), false),
-            Event::Empty(e) => (e.clone(), true),
-            Event::End(_) => {
-                stack.pop();
-                continue;
-            }
-            Event::Eof => break,
-            _ => continue,
-        };
-        let name = e.name().as_ref().to_string();
-        let a = attrs(&e);
-        let parent = stack.last().map(String::as_str).unwrap_or("");
-        match (parent, name.as_str()) {
+    let walked = xml_elements::for_each_element(xml, |parent, name, attributes| {
+        let a: HashMap<String, String> = attributes.iter().cloned().collect();
+        match (parent, name) {
             ("", "fmiModelDescription") => {
                 assert_eq!(
                     a.get("fmiVersion").map(String::as_str),
@@ -160,10 +129,9 @@ fn parse(xml: &str, file: &str) -> Description {
             }
             _ => {}
         }
-        if !empty {
-            stack.push(name);
-        }
-    }
+        Ok(())
+    });
+    walked.unwrap_or_else(|e| panic!("{file}: {e}"));
     d
 }
 

@@ -5,3 +5,4 @@ pub mod package;
 pub mod plot;
 pub mod ssp;
 pub mod table;
+pub mod xml_elements;

@@ -8,12 +8,11 @@
 //! its `DefaultExperiment`. Only the system itself (which FMU plays which component, and the two
 //! connections) is written down here. Like the FMUs, the archive is byte-for-byte reproducible.
 
-use quick_xml::events::Event;
-use quick_xml::Reader;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use super::package::{escape, write_zip, ZipEntry};
+use super::xml_elements::for_each_element;
 
 /// File name of the package in the output directory.
 pub const SSP_FILE: &str = "DropJump.ssp";
@@ -82,70 +81,45 @@ impl Interface {
     }
 }
 
-fn attributes(e: &quick_xml::events::BytesStart) -> Result<Vec<(String, String)>, String> {
-    e.attributes()
-        .map(|a| {
-            let a = a.map_err(|e| e.to_string())?;
-            let value = a
-                .normalized_value(quick_xml::XmlVersion::Implicit1_0)
-                .map_err(|e| e.to_string())?;
-            Ok((a.key.as_ref().to_string(), value.into_owned()))
-        })
-        .collect()
-}
-
-fn get(attrs: &[(String, String)], key: &str) -> Option<String> {
-    attrs.iter().find(|(k, _)| k == key).map(|(_, v)| v.clone())
+fn get(attributes: &[(String, String)], key: &str) -> Option<String> {
+    attributes
+        .iter()
+        .find(|(k, _)| k == key)
+        .map(|(_, v)| v.clone())
 }
 
 /// Reads the parts of a model description the SSD is made of.
 pub fn parse_interface(xml: &str) -> Result<Interface, String> {
-    let mut reader = Reader::from_str(xml);
     let mut interface = Interface {
         identifier: String::new(),
         variables: Vec::new(),
         units: Vec::new(),
         default_experiment: None,
     };
-    let mut stack: Vec<String> = Vec::new();
-    loop {
-        let event = reader.read_event().map_err(|e| e.to_string())?;
-        let (e, empty) = match &event {
-            Event::Start(e) => (e.clone(), false),
-            Event::Empty(e) => (e.clone(), true),
-            Event::End(_) => {
-                stack.pop();
-                continue;
-            }
-            Event::Eof => break,
-            _ => continue,
-        };
-        let name = e.name().as_ref().to_string();
-        let a = attributes(&e)?;
-        let parent = stack.last().map(String::as_str).unwrap_or("");
-        match (parent, name.as_str()) {
+    for_each_element(xml, |parent, name, a| {
+        match (parent, name) {
             ("fmiModelDescription", "CoSimulation") => {
-                interface.identifier = get(&a, "modelIdentifier").unwrap_or_default();
+                interface.identifier = get(a, "modelIdentifier").unwrap_or_default();
             }
             ("fmiModelDescription", "DefaultExperiment") => {
                 interface.default_experiment = Some((
-                    get(&a, "startTime").unwrap_or_else(|| "0".into()),
-                    get(&a, "stopTime").ok_or("DefaultExperiment has no stopTime")?,
-                    get(&a, "stepSize").ok_or("DefaultExperiment has no stepSize")?,
+                    get(a, "startTime").unwrap_or_else(|| "0".into()),
+                    get(a, "stopTime").ok_or("DefaultExperiment has no stopTime")?,
+                    get(a, "stepSize").ok_or("DefaultExperiment has no stepSize")?,
                 ));
             }
             ("UnitDefinitions", "Unit") => interface.units.push(Unit {
-                name: get(&a, "name").ok_or("Unit without a name")?,
+                name: get(a, "name").ok_or("Unit without a name")?,
                 base: Vec::new(),
             }),
             ("Unit", "BaseUnit") => {
                 if let Some(u) = interface.units.last_mut() {
-                    u.base = a.clone();
+                    u.base = a.to_vec();
                 }
             }
             ("ModelVariables", "ScalarVariable") => interface.variables.push(ScalarVariable {
-                name: get(&a, "name").ok_or("ScalarVariable without a name")?,
-                causality: get(&a, "causality").unwrap_or_else(|| "local".into()),
+                name: get(a, "name").ok_or("ScalarVariable without a name")?,
+                causality: get(a, "causality").unwrap_or_else(|| "local".into()),
                 kind: String::new(),
                 unit: None,
                 start: None,
@@ -156,16 +130,14 @@ pub fn parse_interface(xml: &str) -> Result<Interface, String> {
             ) => {
                 if let Some(v) = interface.variables.last_mut() {
                     v.kind = kind.to_string();
-                    v.unit = get(&a, "unit");
-                    v.start = get(&a, "start");
+                    v.unit = get(a, "unit");
+                    v.start = get(a, "start");
                 }
             }
             _ => {}
         }
-        if !empty {
-            stack.push(name);
-        }
-    }
+        Ok(())
+    })?;
     if interface.identifier.is_empty() {
         return Err("no CoSimulation/@modelIdentifier".into());
     }
