@@ -280,8 +280,9 @@ simple!(fmi2ExitInitializationMode, exit_initialization_mode);
 simple!(fmi2Terminate, terminate);
 simple!(fmi2Reset, reset);
 
-macro_rules! getter {
-    ($name:ident, $ty:ty, $method:ident) => {
+/// fmi2Get*/fmi2Set* of one type: `$slice` reads the value array (`slice_mut` for a getter).
+macro_rules! values {
+    ($name:ident, $ptr:ty, $slice:ident, $method:ident) => {
         /// # Safety
         /// Arrays of `n` elements, as the FMI 2.0 standard defines them.
         #[no_mangle]
@@ -289,11 +290,11 @@ macro_rules! getter {
             c: Fmi2Component,
             vr: *const c_uint,
             n: usize,
-            value: *mut $ty,
+            value: $ptr,
         ) -> Fmi2Status {
             const F: &str = stringify!($name);
             unsafe {
-                with(c, F, |s| match (slice(vr, n), slice_mut(value, n)) {
+                with(c, F, |s| match (slice(vr, n), $slice(value, n)) {
                     (Some(vr), Some(value)) => s.$method(vr, value),
                     _ => null_arg!(s, F, "vr or value"),
                 })
@@ -302,34 +303,12 @@ macro_rules! getter {
     };
 }
 
-macro_rules! setter {
-    ($name:ident, $ty:ty, $method:ident) => {
-        /// # Safety
-        /// Arrays of `n` elements, as the FMI 2.0 standard defines them.
-        #[no_mangle]
-        pub unsafe extern "C" fn $name(
-            c: Fmi2Component,
-            vr: *const c_uint,
-            n: usize,
-            value: *const $ty,
-        ) -> Fmi2Status {
-            const F: &str = stringify!($name);
-            unsafe {
-                with(c, F, |s| match (slice(vr, n), slice(value, n)) {
-                    (Some(vr), Some(value)) => s.$method(vr, value),
-                    _ => null_arg!(s, F, "vr or value"),
-                })
-            }
-        }
-    };
-}
-
-getter!(fmi2GetReal, f64, get_real);
-getter!(fmi2GetInteger, c_int, get_integer);
-getter!(fmi2GetBoolean, Fmi2Boolean, get_boolean);
-setter!(fmi2SetReal, f64, set_real);
-setter!(fmi2SetInteger, c_int, set_integer);
-setter!(fmi2SetBoolean, Fmi2Boolean, set_boolean);
+values!(fmi2GetReal, *mut f64, slice_mut, get_real);
+values!(fmi2GetInteger, *mut c_int, slice_mut, get_integer);
+values!(fmi2GetBoolean, *mut Fmi2Boolean, slice_mut, get_boolean);
+values!(fmi2SetReal, *const f64, slice, set_real);
+values!(fmi2SetInteger, *const c_int, slice, set_integer);
+values!(fmi2SetBoolean, *const Fmi2Boolean, slice, set_boolean);
 
 /// # Safety
 /// Arrays of `n` elements. These models have no String variables.
@@ -367,51 +346,44 @@ pub unsafe extern "C" fn fmi2SetString(
     }
 }
 
-/// # Safety
-/// Arrays of `n` elements.
-#[no_mangle]
-pub unsafe extern "C" fn fmi2SetRealInputDerivatives(
-    c: Fmi2Component,
-    vr: *const c_uint,
-    n: usize,
-    order: *const c_int,
-    value: *const f64,
-) -> Fmi2Status {
-    const F: &str = "fmi2SetRealInputDerivatives";
-    unsafe {
-        with(c, F, |s| {
-            match (slice(vr, n), slice(order, n), slice(value, n)) {
-                (Some(vr), Some(order), Some(value)) => {
-                    s.set_real_input_derivatives(vr, order, value)
-                }
-                _ => null_arg!(s, F, "vr, order or value"),
+/// fmi2SetRealInputDerivatives and fmi2GetRealOutputDerivatives, likewise.
+macro_rules! derivatives {
+    ($name:ident, $ptr:ty, $slice:ident, $method:ident) => {
+        /// # Safety
+        /// Arrays of `n` elements.
+        #[no_mangle]
+        pub unsafe extern "C" fn $name(
+            c: Fmi2Component,
+            vr: *const c_uint,
+            n: usize,
+            order: *const c_int,
+            value: $ptr,
+        ) -> Fmi2Status {
+            const F: &str = stringify!($name);
+            unsafe {
+                with(c, F, |s| {
+                    match (slice(vr, n), slice(order, n), $slice(value, n)) {
+                        (Some(vr), Some(order), Some(value)) => s.$method(vr, order, value),
+                        _ => null_arg!(s, F, "vr, order or value"),
+                    }
+                })
             }
-        })
-    }
+        }
+    };
 }
 
-/// # Safety
-/// Arrays of `n` elements.
-#[no_mangle]
-pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(
-    c: Fmi2Component,
-    vr: *const c_uint,
-    n: usize,
-    order: *const c_int,
-    value: *mut f64,
-) -> Fmi2Status {
-    const F: &str = "fmi2GetRealOutputDerivatives";
-    unsafe {
-        with(c, F, |s| {
-            match (slice(vr, n), slice(order, n), slice_mut(value, n)) {
-                (Some(vr), Some(order), Some(value)) => {
-                    s.get_real_output_derivatives(vr, order, value)
-                }
-                _ => null_arg!(s, F, "vr, order or value"),
-            }
-        })
-    }
-}
+derivatives!(
+    fmi2SetRealInputDerivatives,
+    *const f64,
+    slice,
+    set_real_input_derivatives
+);
+derivatives!(
+    fmi2GetRealOutputDerivatives,
+    *mut f64,
+    slice_mut,
+    get_real_output_derivatives
+);
 
 /// # Safety
 /// `c` from fmi2Instantiate.
