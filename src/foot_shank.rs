@@ -228,6 +228,7 @@ impl Leg {
     }
 
     /// [`Leg::acceleration_parts`] for kinematics already at hand.
+    #[inline]
     pub fn acceleration_parts_at(&self, k: &Kinematics, omega: f64) -> Acceleration {
         let s = &self.segments;
         let c = self.coordinates(k);

@@ -108,6 +108,7 @@ struct Motion<'a> {
 
 impl Rhs<2> for Motion<'_> {
     type Error = OutOfReach;
+    #[inline(always)]
     fn eval(&mut self, t: f64, y: &[f64; 2]) -> Result<[f64; 2], OutOfReach> {
         let f = self.force + self.force_rate * (t - self.t0);
         let k = self.leg.kinematics(y[0])?;
