@@ -431,6 +431,12 @@ mod tests {
             "rupture clamps"
         );
         assert_eq!(fv.inverse(-0.5).0, ForceVelocity::V_MIN);
+        // Rupture is exactly where the inverse returns the fastest lengthening (what
+        // Configuration::rupture relies on), on both sides of the clamp and across it.
+        for k in 0..=20_000 {
+            let (v, rupture) = fv.inverse(-0.5 + 2.5 * k as f64 / 20_000.0);
+            assert_eq!(rupture, v >= ForceVelocity::V_MAX, "at v = {v}");
+        }
         check_derivative(&fv, &[-1.5, -0.1, 0.0, 0.5, 2.0], 1e-6);
         check_integral(&fv, 0.0, &[-2.0, -0.5, 1.0, 2.5], 1e-9);
         let h = 1e-6;

@@ -34,8 +34,9 @@ impl Parameters {
     }
 }
 
-/// Everything about the unit at one instant, given λ_MT, λ_CE and the activation. Kept to 104
-/// bytes (what outputs alone need are methods): it is copied at every RHS evaluation.
+/// Everything about the unit at one instant, given λ_MT, λ_CE and the activation. Kept to 96
+/// bytes of f64 alone (what outputs need is methods): it is copied at every RHS evaluation,
+/// and a bool in it made those copies stall on store forwarding.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Configuration {
     pub lambda_mt: f64,
@@ -48,10 +49,8 @@ pub struct Configuration {
     pub phi_t: f64,
     pub phi_se: f64,
     pub activation: f64,
-    /// Dimensionless CE velocity of Eq. 14, inside [−2, 2.5].
+    /// Dimensionless CE velocity of Eq. 14, inside [−2, 2.5]; exactly 2.5 in rupture.
     pub v_ce: f64,
-    /// The force asks for more than the fastest lengthening (the thesis' "rupture").
-    pub rupture: bool,
     /// The tendon's stiffness dφ_T/dλ_T at this configuration.
     pub k_t: f64,
     /// ∂λ_SE/∂λ_MT = k_T / (k_T + k_SE + k_PE) and ∂λ_SE/∂λ_CE = −(k_T + k_PE) / (k_T + k_SE
@@ -174,7 +173,7 @@ pub fn balanced_configuration(
     // Eq. 18: the force–velocity factor the CE must supply to carry the SE force. The
     // reciprocal needs only λ_CE, so it is ready before φ_SE: no division after the solve.
     let per_isometric = 1.0 / (activation * phi_cel);
-    let (v_ce, rupture) = ForceVelocity.inverse(phi_se * per_isometric);
+    let (v_ce, _) = ForceVelocity.inverse(phi_se * per_isometric);
     let (k_t, k_pe) = (dphi_t * per_t0, ParallelElastic.derivative(lambda_m));
     let stiffness = k_t + k_se + k_pe;
     let per_stiffness = if stiffness > 0.0 {
@@ -192,7 +191,6 @@ pub fn balanced_configuration(
         phi_se,
         activation,
         v_ce,
-        rupture,
         k_t,
         se_per_mt: k_t * per_stiffness,
         se_per_ce: -(k_t + k_pe) * per_stiffness,
@@ -200,6 +198,12 @@ pub fn balanced_configuration(
 }
 
 impl Configuration {
+    /// The force asks for more than the fastest lengthening (the thesis' "rupture"): v_CE is
+    /// held at its maximum, which [`ForceVelocity::inverse`] returns exactly there and only there.
+    pub fn rupture(&self) -> bool {
+        self.v_ce >= ForceVelocity::V_MAX
+    }
+
     /// λ_M = λ_SE + λ_CE
     pub fn lambda_m(&self) -> f64 {
         self.lambda_se + self.lambda_ce
@@ -406,7 +410,7 @@ impl Rhs<1> for Dynamics<'_> {
         let guess = self.last.predict_series_elastic(lambda_mt, y[0]);
         let c = configuration(&u.params, lambda_mt, y[0], u.activation, guess);
         self.last = c;
-        self.rupture |= c.rupture;
+        self.rupture |= c.rupture();
         Ok([c.lambda_ce_rate(&u.params)])
     }
     fn project(&mut self, y: &mut [f64; 1]) {
@@ -479,7 +483,7 @@ impl Musculotendon {
         &mut self,
         t: f64,
         h: f64,
-        start: Option<Configuration>,
+        start: Option<&Configuration>,
     ) -> Result<(StepReport, Configuration), TooShort> {
         // The input is linear in t, so checking the end of the step covers all of it.
         let end = self.input.at(t + h);
@@ -491,7 +495,7 @@ impl Musculotendon {
         }
         let y0 = [self.lambda_ce];
         let start = match start {
-            Some(c) => c,
+            Some(c) => *c,
             None => {
                 if !(self.input.at(t) >= self.params.min_mt_length()) {
                     return Err(TooShort {
@@ -505,7 +509,7 @@ impl Musculotendon {
         let mut dynamics = Dynamics {
             unit: self,
             last: start,
-            rupture: start.rupture,
+            rupture: start.rupture(),
         };
         let dy0 = [start.lambda_ce_rate(&self.params)];
         let mut integrator = self.integrator;

@@ -58,6 +58,23 @@ impl KnownAt {
     }
 }
 
+/// [`MusculotendonUnit::known_configuration`] from the fields it reads, so a step can start
+/// from it by reference while it changes the unit.
+fn known_configuration<'a>(
+    cache: &'a Option<Configuration>,
+    known: &'a Option<(KnownAt, Configuration)>,
+    unit: &Musculotendon,
+    time: f64,
+) -> Option<&'a Configuration> {
+    cache.as_ref().or_else(|| {
+        let (at, c) = known.as_ref()?;
+        let unchanged = *at == KnownAt::of(unit, time)
+            && c.activation == unit.activation
+            && c.lambda_ce == unit.lambda_ce;
+        unchanged.then_some(c)
+    })
+}
+
 fn positive(name: &str, unit: &str, x: f64) -> Result<f64, String> {
     if x.is_finite() && x > 0.0 {
         Ok(x)
@@ -85,14 +102,7 @@ impl MusculotendonUnit {
     /// The configuration at `time` if it is known without solving: `cache`, or `known`
     /// where nothing it depends on has changed since.
     fn known_configuration(&self) -> Option<&Configuration> {
-        self.cache.as_ref().or_else(|| {
-            let (at, c) = self.known.as_ref()?;
-            let u = &self.unit;
-            let unchanged = *at == KnownAt::of(u, self.time)
-                && c.activation == u.activation
-                && c.lambda_ce == u.lambda_ce;
-            unchanged.then_some(c)
-        })
+        known_configuration(&self.cache, &self.known, &self.unit, self.time)
     }
 
     /// The configuration now, solved at most once per state. Before initialization ends, the
@@ -388,9 +398,9 @@ impl Model for MusculotendonUnit {
     }
 
     fn do_step(&mut self, t: f64, h: f64) -> Result<Option<String>, StepError> {
-        let start = self.known_configuration().copied();
         let u = &self.unit;
         let before = (u.lambda_ce, u.lambda_se, u.integrator, u.trials);
+        let start = known_configuration(&self.cache, &self.known, u, self.time);
         let (report, end) = self.unit.step(t, h, start).map_err(|e| {
             StepError::Discard(format!(
                 "l_MT = {:.6} m at t = {:.6} s (extrapolated with dl_MT/dt = {} m/s) is below the shortest admissible {:.6} m",
