@@ -178,6 +178,20 @@ impl FootShank {
         Ok(a)
     }
 
+    /// Whether every output is finite, by [`Geometry::outputs_finite`]; false also where
+    /// only the full check can tell (before initialization, outside the geometry).
+    fn quick_outputs_finite(&mut self) -> bool {
+        self.initialized
+            && match self.acceleration_now() {
+                Ok(der_omega1) => {
+                    geometry(&mut self.geometry, &self.leg, self.theta1).is_some_and(|g| {
+                        g.outputs_finite(&self.leg, self.omega1, self.alpha1, der_omega1)
+                    })
+                }
+                Err(_) => false,
+            }
+    }
+
     /// Drops what follows from the state and parameters after either changed.
     fn invalidate(&mut self) {
         self.motion = None;
@@ -321,18 +335,10 @@ impl Model for FootShank {
         m
     }
 
-    /// One cheap pass ([`Geometry::outputs_finite`]); the culprit is named only if there is one.
+    /// One cheap pass ([`FootShank::quick_outputs_finite`]); the culprit is named only if
+    /// there is one.
     fn non_finite_output(&mut self) -> Option<String> {
-        let quick = self.initialized
-            && match self.acceleration_now() {
-                Ok(der_omega1) => {
-                    geometry(&mut self.geometry, &self.leg, self.theta1).is_some_and(|g| {
-                        g.outputs_finite(&self.leg, self.omega1, self.alpha1, der_omega1)
-                    })
-                }
-                Err(_) => false,
-            };
-        if quick {
+        if self.quick_outputs_finite() {
             None
         } else {
             first_non_finite_output(self)
@@ -637,5 +643,78 @@ impl Model for FootShank {
                 .map_err(|_| "the serialized θ1 is outside the geometry".to_string())?;
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::fmi2::variables::{Causality, Kind};
+
+    #[test]
+    fn the_quick_check_passes_only_states_whose_outputs_are_all_finite() {
+        let mut m = FootShank::new();
+        m.exit_initialization(0.0).unwrap();
+        m.do_step(0.0, 1e-3).unwrap();
+        assert!(m.quick_outputs_finite());
+        let outputs: Vec<u32> = interface::INFO
+            .variables
+            .iter()
+            .filter(|v| {
+                v.kind == Kind::Real && matches!(v.causality, Causality::Output | Causality::Local)
+            })
+            .map(|v| v.vr)
+            .collect();
+        let extremes = [
+            0.0,
+            -1.0,
+            1e-300,
+            1e100,
+            1e154,
+            1e200,
+            -1e300,
+            1e308,
+            f64::INFINITY,
+            f64::NAN,
+        ];
+        let mut passed = 0;
+        for (i, &x) in extremes.iter().enumerate() {
+            for field in 0..9 {
+                let mut s = m.clone();
+                let segments = &mut s.leg.segments;
+                let slot = [
+                    &mut s.theta1,
+                    &mut s.omega1,
+                    &mut s.alpha1,
+                    &mut s.force,
+                    &mut segments.knee_mass,
+                    &mut segments.shank_inertia,
+                    &mut segments.shank_length,
+                    &mut segments.gravity,
+                    &mut s.leg.path.foot_factor,
+                ];
+                *slot.into_iter().nth(field).unwrap() = x;
+                if i % 2 == 1 {
+                    // With large segments too, so that products overflow.
+                    s.leg.segments.foot_length *= 1e150;
+                    s.leg.segments.shank_length *= 1e150;
+                }
+                s.invalidate();
+                if s.quick_outputs_finite() {
+                    passed += 1;
+                    for &r in &outputs {
+                        let y = s.get_real(r);
+                        assert!(
+                            y.is_finite(),
+                            "field {field} = {x}: the quick check passed value reference {r} = {y}"
+                        );
+                    }
+                }
+            }
+        }
+        assert!(
+            passed > 10,
+            "the check is not trivially false ({passed} passed)"
+        );
     }
 }
