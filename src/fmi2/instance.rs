@@ -71,16 +71,10 @@ pub trait Model: Clone + Send + 'static {
 
 /// The first Real output or local of `model` that is not finite, read through `get_real`.
 pub fn first_non_finite_output<M: Model>(model: &mut M) -> Option<String> {
-    M::info()
-        .variables
-        .iter()
-        .filter(|v| {
-            v.kind == Kind::Real && matches!(v.causality, Causality::Output | Causality::Local)
-        })
-        .find_map(|v| {
-            let x = model.get_real(v.vr);
-            (!x.is_finite()).then(|| format!("{} = {x}", v.name))
-        })
+    M::info().real_outputs().find_map(|v| {
+        let x = model.get_real(v.vr);
+        (!x.is_finite()).then(|| format!("{} = {x}", v.name))
+    })
 }
 
 /// The log categories of every model description of this project.

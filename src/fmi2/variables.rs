@@ -58,6 +58,13 @@ impl ModelInfo {
             .filter(matches)
             .or_else(|| variables.iter().find(matches))
     }
+    /// The Real outputs and locals: everything a master can read of a model's result.
+    pub fn real_outputs(&self) -> impl Iterator<Item = &'static Variable> {
+        let variables: &'static [Variable] = self.variables;
+        variables.iter().filter(|v| {
+            v.kind == Kind::Real && matches!(v.causality, Causality::Output | Causality::Local)
+        })
+    }
     pub fn by_name(&self, name: &str) -> Option<&'static Variable> {
         self.variables.iter().find(|v| v.name == name)
     }

@@ -649,7 +649,6 @@ impl Model for FootShank {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::fmi2::variables::{Causality, Kind};
 
     #[test]
     fn the_quick_check_passes_only_states_whose_outputs_are_all_finite() {
@@ -657,28 +656,9 @@ mod tests {
         m.exit_initialization(0.0).unwrap();
         m.do_step(0.0, 1e-3).unwrap();
         assert!(m.quick_outputs_finite());
-        let outputs: Vec<u32> = interface::INFO
-            .variables
-            .iter()
-            .filter(|v| {
-                v.kind == Kind::Real && matches!(v.causality, Causality::Output | Causality::Local)
-            })
-            .map(|v| v.vr)
-            .collect();
-        let extremes = [
-            0.0,
-            -1.0,
-            1e-300,
-            1e100,
-            1e154,
-            1e200,
-            -1e300,
-            1e308,
-            f64::INFINITY,
-            f64::NAN,
-        ];
+        let outputs: Vec<u32> = interface::INFO.real_outputs().map(|v| v.vr).collect();
         let mut passed = 0;
-        for (i, &x) in extremes.iter().enumerate() {
+        for (i, &x) in crate::fmu::EXTREMES.iter().enumerate() {
             for field in 0..9 {
                 let mut s = m.clone();
                 let segments = &mut s.leg.segments;

@@ -32,3 +32,18 @@ pub(crate) fn missed_tolerance(t: f64, h: f64, tolerance: f64) -> String {
         "the step from t = {t} s over {h} s did not meet the tolerance {tolerance}: its last internal step was taken as it was (try a shorter communication step or a larger tolerance)"
     )
 }
+
+/// Values that break naive arithmetic, for the tests of each model's quick finite-output check.
+#[cfg(test)]
+pub(crate) const EXTREMES: [f64; 10] = [
+    0.0,
+    -1.0,
+    1e-300,
+    1e100,
+    1e154,
+    1e200,
+    -1e300,
+    1e308,
+    f64::INFINITY,
+    f64::NAN,
+];

@@ -551,7 +551,6 @@ impl Model for MusculotendonUnit {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::fmi2::variables::{Causality, Kind};
 
     /// Every Real output and local of the model description (checked below).
     const OUTPUTS: [u32; 17] = [
@@ -576,14 +575,7 @@ mod tests {
 
     #[test]
     fn the_output_list_is_the_model_descriptions() {
-        let mut declared: Vec<u32> = interface::INFO
-            .variables
-            .iter()
-            .filter(|v| {
-                v.kind == Kind::Real && matches!(v.causality, Causality::Output | Causality::Local)
-            })
-            .map(|v| v.vr)
-            .collect();
+        let mut declared: Vec<u32> = interface::INFO.real_outputs().map(|v| v.vr).collect();
         let mut listed = OUTPUTS.to_vec();
         declared.sort();
         listed.sort();
@@ -596,20 +588,8 @@ mod tests {
         m.do_step(0.0, 1e-3).unwrap();
         let (p0, c0) = (*m.params(), *m.configuration());
         assert!(outputs_finite(&c0, &p0));
-        let extremes = [
-            0.0,
-            -1.0,
-            1e-300,
-            1e100,
-            1e154,
-            1e200,
-            -1e300,
-            1e308,
-            f64::INFINITY,
-            f64::NAN,
-        ];
         let mut passed = 0;
-        for (i, &x) in extremes.iter().enumerate() {
+        for (i, &x) in crate::fmu::EXTREMES.iter().enumerate() {
             for field in 0..9 {
                 let (mut c, mut p) = (c0, p0);
                 let slot = [
