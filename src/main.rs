@@ -7,7 +7,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 const USAGE: &str = "usage: dropjump-fmu package [--out DIR]
-       dropjump-fmu dropjump [--step H] [--duration T] [--out DIR] [--set NAME=VALUE ...]";
+       dropjump-fmu dropjump [--step H] [--duration T] [--fmus DIR] [--out DIR] [--set NAME=VALUE ...]";
 
 fn value_of(args: &[String], flag: &str) -> Option<String> {
     args.iter()
@@ -34,10 +34,14 @@ fn run(args: &[String]) -> Result<(), String> {
             Ok(())
         }
         Some("dropjump") => {
+            // The project's own fmus/ is packaged anew (32 ms), so the run always uses the
+            // library this binary was built with; FMUs in a folder given with --fmus are
+            // used as they are, and packaged there only where missing.
             let fmus = fmu_dir(args);
-            if !fmus.join("FootShank.fmu").is_file()
-                || !fmus.join("MusculotendonUnit.fmu").is_file()
-            {
+            let given = value_of(args, "--fmus").is_some();
+            let missing = !fmus.join("FootShank.fmu").is_file()
+                || !fmus.join("MusculotendonUnit.fmu").is_file();
+            if !given || missing {
                 app::package::package_all(&fmus)?;
             }
             let mut opts = app::dropjump::Options::default();

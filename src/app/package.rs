@@ -138,24 +138,36 @@ impl ZipEntry {
 }
 
 /// Writes `entries` in their order, with fixed timestamps and permissions, so the same
-/// entries always give the same bytes.
+/// entries always give the same bytes. The archive is written beside `path` and renamed onto
+/// it, so a master reading the old one meanwhile never sees half a file.
 pub fn write_zip(path: &Path, entries: &[ZipEntry]) -> Result<(), String> {
     if let Some(dir) = path.parent() {
         std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
     }
-    let file = std::fs::File::create(path).map_err(|e| format!("{}: {e}", path.display()))?;
-    let mut zip = ZipWriter::new(file);
-    for entry in entries {
-        let options = SimpleFileOptions::default()
-            .compression_method(entry.method)
-            .last_modified_time(DateTime::default())
-            .unix_permissions(0o644);
-        zip.start_file(entry.name.as_str(), options)
-            .map_err(|e| e.to_string())?;
-        zip.write_all(&entry.data).map_err(|e| e.to_string())?;
+    let name = path
+        .file_name()
+        .and_then(|n| n.to_str())
+        .unwrap_or("archive");
+    let partial = path.with_file_name(format!(".{name}.{}.partial", std::process::id()));
+    let written = (|| {
+        let file = std::fs::File::create(&partial).map_err(|e| e.to_string())?;
+        let mut zip = ZipWriter::new(file);
+        for entry in entries {
+            let options = SimpleFileOptions::default()
+                .compression_method(entry.method)
+                .last_modified_time(DateTime::default())
+                .unix_permissions(0o644);
+            zip.start_file(entry.name.as_str(), options)
+                .map_err(|e| e.to_string())?;
+            zip.write_all(&entry.data).map_err(|e| e.to_string())?;
+        }
+        zip.finish().map_err(|e| e.to_string())?;
+        std::fs::rename(&partial, path).map_err(|e| e.to_string())
+    })();
+    if written.is_err() {
+        let _ = std::fs::remove_file(&partial);
     }
-    zip.finish().map_err(|e| e.to_string())?;
-    Ok(())
+    written.map_err(|e| format!("{}: {e}", path.display()))
 }
 
 /// Writes the FMU and returns its path.
