@@ -367,18 +367,20 @@ mod tests {
 
     #[test]
     fn harmonic_oscillator_stays_within_tolerance_for_any_communication_step() {
-        for &(h, tol) in &[(1e-3_f64, 1e-8_f64), (1e-1, 1e-8), (1.0, 1e-10)] {
-            let mut integ = Integrator::new(tol);
-            let (mut y, mut dy) = ([1.0, 0.0], [0.0, -1.0]);
-            let n = (2.0_f64 / h).round() as usize;
-            for k in 0..n {
-                (y, dy) = integ
-                    .advance(&BS32, &mut Oscillator, k as f64 * h, h, y, dy)
-                    .unwrap();
+        for (pair, name) in [(&BS32, "BS3"), (&DP54, "DP5")] {
+            for &(h, tol) in &[(1e-3_f64, 1e-8_f64), (1e-1, 1e-8), (1.0, 1e-10)] {
+                let mut integ = Integrator::new(tol);
+                let (mut y, mut dy) = ([1.0, 0.0], [0.0, -1.0]);
+                let n = (2.0_f64 / h).round() as usize;
+                for k in 0..n {
+                    (y, dy) = integ
+                        .advance(pair, &mut Oscillator, k as f64 * h, h, y, dy)
+                        .unwrap();
+                }
+                let t = n as f64 * h;
+                let err = (y[0] - t.cos()).abs().max((y[1] + t.sin()).abs());
+                assert!(err < 200.0 * tol, "{name} h={h} tol={tol}: error {err}");
             }
-            let t = n as f64 * h;
-            let err = (y[0] - t.cos()).abs().max((y[1] + t.sin()).abs());
-            assert!(err < 200.0 * tol, "h={h} tol={tol}: error {err}");
         }
     }
 
@@ -405,23 +407,6 @@ mod tests {
                 (ratio / expected - 1.0).abs() < 0.2,
                 "order {order}: ratio {ratio}"
             );
-        }
-    }
-
-    #[test]
-    fn dormand_prince_stays_within_tolerance() {
-        for &(h, tol) in &[(1e-3_f64, 1e-8_f64), (1e-1, 1e-8), (1.0, 1e-10)] {
-            let mut integ = Integrator::new(tol);
-            let (mut y, mut dy) = ([1.0, 0.0], [0.0, -1.0]);
-            let n = (2.0_f64 / h).round() as usize;
-            for k in 0..n {
-                (y, dy) = integ
-                    .advance(&DP54, &mut Oscillator, k as f64 * h, h, y, dy)
-                    .unwrap();
-            }
-            let t = n as f64 * h;
-            let err = (y[0] - t.cos()).abs().max((y[1] + t.sin()).abs());
-            assert!(err < 200.0 * tol, "h={h} tol={tol}: error {err}");
         }
     }
 
