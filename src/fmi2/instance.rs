@@ -204,8 +204,15 @@ impl<M: Model> Instance<M> {
         self.logger.log(Status::Ok, 0, message);
     }
 
-    // The checks below are inlined into every call; each refusal is its own cold function,
-    // so the calls that pass (all of them, in a working master) carry none of the formatting.
+    // The checks below are inlined into every call; a refusal formats its message only in
+    // the cold `refuse_with`, so the calls that pass (all of them, in a working master)
+    // carry none of the formatting.
+
+    #[cold]
+    #[inline(never)]
+    fn refuse_with(&mut self, function: &str, why: std::fmt::Arguments) -> Status {
+        self.fail(Status::Error, function, &why.to_string())
+    }
 
     /// Refuses a call outside the phases the standard allows it in.
     #[inline]
@@ -213,30 +220,20 @@ impl<M: Model> Instance<M> {
         if phases.contains(&self.phase) {
             Ok(())
         } else {
-            Err(self.refuse_in_phase(function))
+            let phase = self.phase;
+            Err(self.refuse_with(function, format_args!("not allowed in state {phase:?}")))
         }
-    }
-
-    #[cold]
-    #[inline(never)]
-    fn refuse_in_phase(&mut self, function: &str) -> Status {
-        let why = format!("not allowed in state {:?}", self.phase);
-        self.fail(Status::Error, function, &why)
     }
 
     #[inline]
     fn lookup(&mut self, function: &str, vr: u32, kind: Kind) -> Result<&'static Variable, Status> {
         match M::info().variable(vr, kind) {
             Some(v) => Ok(v),
-            None => Err(self.refuse_unknown(function, vr, kind)),
+            None => Err(self.refuse_with(
+                function,
+                format_args!("unknown {kind:?} value reference {vr}"),
+            )),
         }
-    }
-
-    #[cold]
-    #[inline(never)]
-    fn refuse_unknown(&mut self, function: &str, vr: u32, kind: Kind) -> Status {
-        let why = format!("unknown {kind:?} value reference {vr}");
-        self.fail(Status::Error, function, &why)
     }
 
     #[inline]
@@ -244,15 +241,11 @@ impl<M: Model> Instance<M> {
         if a == b {
             Ok(())
         } else {
-            Err(self.refuse_lengths(function, a, b))
+            Err(self.refuse_with(
+                function,
+                format_args!("{a} value references but {b} values"),
+            ))
         }
-    }
-
-    #[cold]
-    #[inline(never)]
-    fn refuse_lengths(&mut self, function: &str, a: usize, b: usize) -> Status {
-        let why = format!("{a} value references but {b} values");
-        self.fail(Status::Error, function, &why)
     }
 
     #[inline]
@@ -260,18 +253,15 @@ impl<M: Model> Instance<M> {
         if v.settable_in(self.phase) {
             Ok(())
         } else {
-            Err(self.refuse_setting(function, v))
+            let phase = self.phase;
+            Err(self.refuse_with(
+                function,
+                format_args!(
+                    "{} ({:?}, {:?}) cannot be set in state {phase:?}",
+                    v.name, v.causality, v.variability
+                ),
+            ))
         }
-    }
-
-    #[cold]
-    #[inline(never)]
-    fn refuse_setting(&mut self, function: &str, v: &Variable) -> Status {
-        let why = format!(
-            "{} ({:?}, {:?}) cannot be set in state {:?}",
-            v.name, v.causality, v.variability, self.phase
-        );
-        self.fail(Status::Error, function, &why)
     }
 
     const READABLE: [Phase; 5] = [
@@ -395,32 +385,12 @@ impl<M: Model> Instance<M> {
     #[inline]
     fn check_order(&mut self, function: &str, order: &[i32]) -> Result<(), Status> {
         match order.iter().find(|&&o| o != 1) {
-            Some(&o) => Err(self.refuse_order(function, o)),
+            Some(o) => Err(self.refuse_with(
+                function,
+                format_args!("derivative order {o} is not supported (only 1)"),
+            )),
             None => Ok(()),
         }
-    }
-
-    #[cold]
-    #[inline(never)]
-    fn refuse_order(&mut self, function: &str, order: i32) -> Status {
-        let why = format!("derivative order {order} is not supported (only 1)");
-        self.fail(Status::Error, function, &why)
-    }
-
-    #[cold]
-    #[inline(never)]
-    fn refuse_not_input(&mut self, v: &Variable) -> Status {
-        let why = format!("{} is not an input", v.name);
-        self.fail(Status::Error, "fmi2SetRealInputDerivatives", &why)
-    }
-
-    #[cold]
-    #[inline(never)]
-    fn refuse_output_derivative(&mut self, vr: u32, d: f64) -> Status {
-        let why = format!(
-            "the derivative of value reference {vr} is {d}: an input derivative is too large"
-        );
-        self.fail(Status::Error, "fmi2GetRealOutputDerivatives", &why)
     }
 
     /// Says why `fmi2DoStep(t, h)` is refused (its checks pass in every working master).
@@ -633,7 +603,7 @@ impl<M: Model> Slave for Instance<M> {
             for &r in vr {
                 let v = self.lookup(F, r, Kind::Real)?;
                 if v.causality != Causality::Input {
-                    return Err(self.refuse_not_input(v));
+                    return Err(self.refuse_with(F, format_args!("{} is not an input", v.name)));
                 }
             }
             self.apply_all(F, vr, values, true, |m, r, x| m.set_input_derivative(r, x))
@@ -667,7 +637,14 @@ impl<M: Model> Slave for Instance<M> {
             for (&r, slot) in vr.iter().zip(out.iter_mut()) {
                 match self.model.output_derivative(r) {
                     Ok(d) if d.is_finite() => *slot = d,
-                    Ok(d) => return Err(self.refuse_output_derivative(r, d)),
+                    Ok(d) => {
+                        return Err(self.refuse_with(
+                            F,
+                            format_args!(
+                                "the derivative of value reference {r} is {d}: an input derivative is too large"
+                            ),
+                        ))
+                    }
                     Err(why) => return Err(self.fail(Status::Error, F, &why)),
                 }
             }
