@@ -32,32 +32,46 @@ class ExtractedFMU:
     model_description: object
 
 
+def _built(path):
+    """`path`, or the test fails saying how to build it."""
+    if not path.is_file():
+        pytest.fail(f"{path} does not exist: build it with `cargo run --release -- package` "
+                    f"in {REPO}", pytrace=False)
+    return path
+
+
+def _extracted(path, tmp_path_factory, name):
+    unzipdir = fmpy.extract(str(path), unzipdir=str(tmp_path_factory.mktemp(name)))
+    return ExtractedFMU(path, unzipdir, fmpy.read_model_description(unzipdir))
+
+
+def _instances(cls, fmu):
+    """A factory of `cls` instances of `fmu`, each freed after the test."""
+    made = []
+
+    def make(**kwargs):
+        made.append(cls(fmu, **kwargs))
+        return made[-1]
+
+    yield make
+    for instance in made:
+        instance.free()
+
+
 @pytest.fixture(scope="session")
 def fmu_path():
-    if not FMU_PATH.is_file():
-        pytest.fail(f"{FMU_PATH} does not exist: build it with `cargo run --release -- package` "
-                    f"in {REPO}", pytrace=False)
-    return FMU_PATH
+    return _built(FMU_PATH)
 
 
 @pytest.fixture(scope="session")
 def fmu(fmu_path, tmp_path_factory):
-    unzipdir = fmpy.extract(str(fmu_path), unzipdir=str(tmp_path_factory.mktemp("fmu")))
-    return ExtractedFMU(fmu_path, unzipdir, fmpy.read_model_description(unzipdir))
+    return _extracted(fmu_path, tmp_path_factory, "fmu")
 
 
 @pytest.fixture
 def new_mtu(fmu):
     """Makes MTU instances and frees them after the test."""
-    made = []
-
-    def make(**kwargs):
-        made.append(MTU(fmu, **kwargs))
-        return made[-1]
-
-    yield make
-    for mtu in made:
-        mtu.free()
+    yield from _instances(MTU, fmu)
 
 
 # --- FootShank.fmu
@@ -65,30 +79,18 @@ def new_mtu(fmu):
 
 @pytest.fixture(scope="session")
 def footshank_path():
-    if not FOOT_SHANK_PATH.is_file():
-        pytest.fail(f"{FOOT_SHANK_PATH} does not exist: build it with `cargo run --release -- "
-                    f"package` in {REPO}", pytrace=False)
-    return FOOT_SHANK_PATH
+    return _built(FOOT_SHANK_PATH)
 
 
 @pytest.fixture(scope="session")
 def footshank(footshank_path, tmp_path_factory):
-    unzipdir = fmpy.extract(str(footshank_path), unzipdir=str(tmp_path_factory.mktemp("leg")))
-    return ExtractedFMU(footshank_path, unzipdir, fmpy.read_model_description(unzipdir))
+    return _extracted(footshank_path, tmp_path_factory, "leg")
 
 
 @pytest.fixture
 def new_leg(footshank):
     """Makes Leg (FootShank) instances and frees them after the test."""
-    made = []
-
-    def make(**kwargs):
-        made.append(Leg(footshank, **kwargs))
-        return made[-1]
-
-    yield make
-    for leg in made:
-        leg.free()
+    yield from _instances(Leg, footshank)
 
 
 # --- DropJump.ssp
@@ -96,10 +98,7 @@ def new_leg(footshank):
 
 @pytest.fixture(scope="session")
 def ssp_path():
-    if not SSP_PATH.is_file():
-        pytest.fail(f"{SSP_PATH} does not exist: build it with `cargo run --release -- package` "
-                    f"in {REPO}", pytrace=False)
-    return SSP_PATH
+    return _built(SSP_PATH)
 
 
 @pytest.fixture
