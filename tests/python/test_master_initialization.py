@@ -34,6 +34,16 @@ def equilibrium(l_MT):
     return root
 
 
+def initialized_without_length(new_mtu):
+    """An MTU through initialization with l_MT never set: a master that sets inputs only in
+    step mode."""
+    mtu = new_mtu()
+    mtu.slave.setupExperiment(startTime=0.0)
+    mtu.slave.enterInitializationMode()
+    mtu.slave.exitInitializationMode()
+    return mtu
+
+
 def test_the_two_lengths_have_distinct_equilibria():
     # Otherwise the tests below could not tell which length the muscle started from.
     assert abs(equilibrium(FIRST) - equilibrium(SECOND)) > 1e3 * LAMBDA_TOLERANCE
@@ -59,20 +69,14 @@ def test_length_set_in_initialization_mode_is_solved_at_exit(new_mtu, measured):
 
 @pytest.mark.initialization_rule
 def test_no_length_at_all_starts_from_the_start_value(new_mtu):
-    mtu = new_mtu()
-    mtu.slave.setupExperiment(startTime=0.0)
-    mtu.slave.enterInitializationMode()
-    mtu.slave.exitInitializationMode()
+    mtu = initialized_without_length(new_mtu)
     assert mtu.get("l_MT") == ref.L_MT_START
     assert mtu.get("lambda_CE") == pytest.approx(equilibrium(ref.L_MT_START), abs=LAMBDA_TOLERANCE)
 
 
 @pytest.mark.initialization_rule
 def test_first_length_after_exit_resolves_the_equilibrium(new_mtu, measured):
-    mtu = new_mtu()
-    mtu.slave.setupExperiment(startTime=0.0)
-    mtu.slave.enterInitializationMode()
-    mtu.slave.exitInitializationMode()  # l_MT never set: a master that sets inputs only now
+    mtu = initialized_without_length(new_mtu)
     mtu.set(l_MT=FIRST)
     lam = mtu.get("lambda_CE")
     measured(f"l_MT = {FIRST} m first set after exit: λ_CE = {lam:.10f}, reference "
@@ -92,10 +96,7 @@ def test_first_length_after_exit_resolves_the_equilibrium(new_mtu, measured):
 @pytest.mark.initialization_rule
 def test_first_length_after_exit_is_not_resolved_once_stepped(new_mtu):
     """After the first fmi2DoStep a new length is an input change, never a new start."""
-    mtu = new_mtu()
-    mtu.slave.setupExperiment(startTime=0.0)
-    mtu.slave.enterInitializationMode()
-    mtu.slave.exitInitializationMode()
+    mtu = initialized_without_length(new_mtu)
     mtu.set(l_MT=FIRST)
     mtu.slave.doStep(0.0, 1e-4)
     before = mtu.get("lambda_CE")
