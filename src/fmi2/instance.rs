@@ -28,22 +28,17 @@ pub enum StepError {
 /// checked: they name a variable of this model of the right type that may be set now.
 pub trait Model: Clone + Send + 'static {
     fn info() -> &'static ModelInfo;
-    /// Whether `set_real` and `set_integer` check a value before they change anything, so a
-    /// refusal leaves the model as it was; if not, the layer sets on a copy.
-    const SETTERS_REFUSE_IN_PLACE: bool = false;
-    /// Whether `do_step` and `set_real` in step mode themselves refuse, unchanged, a result
-    /// with a non-finite output (Discard for a step, an error for a set); if not, the layer
-    /// runs those calls on a copy and checks it with [`Model::non_finite_output`]. Leaving
-    /// initialization and deserializing are checked by the layer either way.
-    const CHECKS_OWN_OUTPUTS: bool = false;
     /// A model at the start values of its model description.
     fn new() -> Self;
     fn get_real(&mut self, vr: u32) -> f64;
-    /// Refuses a value with a message that names it; the model is unchanged on refusal.
+    /// Refuses a value with a message that names it, also (in step mode, where outputs are
+    /// readable at once) one that would make an output non-finite; the model is unchanged on
+    /// refusal, so the layer sets a single value in place.
     fn set_real(&mut self, vr: u32, value: f64) -> Result<(), String>;
     fn get_integer(&mut self, _vr: u32) -> i32 {
         0
     }
+    /// Like `set_real`.
     fn set_integer(&mut self, vr: u32, value: i32) -> Result<(), String> {
         Err(format!("value reference {vr}: cannot set {value}"))
     }
@@ -56,14 +51,14 @@ pub trait Model: Clone + Send + 'static {
     /// The first time derivative of a real output at the current time.
     fn output_derivative(&mut self, vr: u32) -> Result<f64, String>;
     /// Advances from `t` to `t + h`; `Ok(Some(warning))` completes the step with a warning.
-    /// On error the model must be as it was before the call.
+    /// A step that would end with a non-finite output is a Discard. On error the model must
+    /// be as it was before the call.
     fn do_step(&mut self, t: f64, h: f64) -> Result<Option<String>, StepError>;
     fn write_state(&self, out: &mut state::Writer);
     fn read_state(&mut self, input: &mut state::Reader) -> Result<(), String>;
-    /// The first Real output or local that is not finite, as "name = value". The layer refuses
-    /// every transition that would make one readable (exiting initialization, a step, setting
-    /// an input in step mode, deserializing): a last line of defence behind each model's own
-    /// checks. The default reads each one through `get_real`; a model may answer faster.
+    /// The first Real output or local that is not finite, as "name = value". The layer checks
+    /// it where a model's own calls do not (exiting initialization, deserializing). The
+    /// default reads each one through `get_real`; a model may answer faster.
     fn non_finite_output(&mut self) -> Option<String> {
         first_non_finite_output(self)
     }
@@ -300,53 +295,21 @@ impl<M: Model> Instance<M> {
                 let v = self.lookup(function, r, kind)?;
                 self.check_settable(function, v)?;
             }
-            if self.phase != Phase::StepComplete || M::CHECKS_OWN_OUTPUTS {
-                return self.apply_all(
-                    function,
-                    vr,
-                    values,
-                    M::SETTERS_REFUSE_IN_PLACE,
-                    &mut apply,
-                );
-            }
-            // In step mode outputs are readable at once: set on a copy and keep it only if
-            // every output stays finite.
-            let mut candidate = self.model.clone();
-            for (&r, &x) in vr.iter().zip(values) {
-                if let Err(why) = apply(&mut candidate, r, x) {
-                    return Err(self.fail(Status::Error, function, &why));
-                }
-            }
-            if let Some(bad) = candidate.non_finite_output() {
-                let set: Vec<String> = vr
-                    .iter()
-                    .zip(values)
-                    .map(|(&r, x)| match M::info().variable(r, kind) {
-                        Some(v) => format!("{} = {x:?}", v.name),
-                        None => format!("{r} = {x:?}"),
-                    })
-                    .collect();
-                let why = format!("{} would make {bad}", set.join(", "));
-                return Err(self.fail(Status::Error, function, &why));
-            }
-            self.model = candidate;
-            Ok(())
+            self.apply_all(function, vr, values, &mut apply)
         })();
         r.err().unwrap_or(Status::Ok)
     }
 
-    /// Applies checked values one by one, all or none. Where `apply` refuses a single value
-    /// without changing the model (`single_in_place`), only several values need a copy to
-    /// fall back to.
+    /// Applies checked values one by one, all or none. `apply` refuses a single value without
+    /// changing the model, so only several values need a copy to fall back to.
     fn apply_all<T: Copy>(
         &mut self,
         function: &str,
         vr: &[u32],
         values: &[T],
-        single_in_place: bool,
         mut apply: impl FnMut(&mut M, u32, T) -> Result<(), String>,
     ) -> Result<(), Status> {
-        if let (true, [r], [x]) = (single_in_place, vr, values) {
+        if let ([r], [x]) = (vr, values) {
             return apply(&mut self.model, *r, *x)
                 .map_err(|why| self.fail(Status::Error, function, &why));
         }
@@ -606,7 +569,7 @@ impl<M: Model> Slave for Instance<M> {
                     return Err(self.refuse_with(F, format_args!("{} is not an input", v.name)));
                 }
             }
-            self.apply_all(F, vr, values, true, |m, r, x| m.set_input_derivative(r, x))
+            self.apply_all(F, vr, values, |m, r, x| m.set_input_derivative(r, x))
         })();
         r.err().unwrap_or(Status::Ok)
     }
@@ -665,26 +628,9 @@ impl<M: Model> Slave for Instance<M> {
         if !(positive && now && self.time + h != self.time) {
             return self.refuse_step(t, h);
         }
-        // A model is unchanged by a step that fails (the contract of Model::do_step); one
-        // that would end with a non-finite output is discarded, by the model or from a copy.
-        let stepped = if M::CHECKS_OWN_OUTPUTS {
-            self.model.do_step(self.time, h)
-        } else {
-            let mut candidate = self.model.clone();
-            let stepped = candidate.do_step(self.time, h).and_then(|warning| {
-                match candidate.non_finite_output() {
-                    Some(bad) => Err(StepError::Discard(format!(
-                        "the step from t = {t} s over {h} s would end with {bad}"
-                    ))),
-                    None => Ok(warning),
-                }
-            });
-            if stepped.is_ok() {
-                self.model = candidate;
-            }
-            stepped
-        };
-        match stepped {
+        // A model is unchanged by a step that fails and discards one that would end with a
+        // non-finite output (the contract of Model::do_step).
+        match self.model.do_step(self.time, h) {
             Ok(warning) => {
                 // The model stepped from the layer's time, not the master's (they agree to
                 // the tolerance of the check above), so both clocks stay the same.

@@ -286,11 +286,9 @@ impl Model for FootShank {
         &interface::INFO
     }
 
-    /// `apply_real` and `set_integer` check before they assign.
-    const SETTERS_REFUSE_IN_PLACE: bool = true;
-    /// `do_step` checks its end state; of the inputs only `F_MT` can be set in step mode,
-    /// and `apply_real` checks the one output it moves.
-    const CHECKS_OWN_OUTPUTS: bool = true;
+    // The contract of Model: `apply_real` and `set_integer` check before they assign;
+    // `do_step` checks its end state; of the inputs only `F_MT` can be set in step mode, and
+    // `apply_real` checks the one output it moves.
 
     fn new() -> Self {
         let leg = Leg {

@@ -249,10 +249,8 @@ impl Model for MusculotendonUnit {
         &interface::INFO
     }
 
-    /// `set_real` checks before it assigns, or restores what it assigned.
-    const SETTERS_REFUSE_IN_PLACE: bool = true;
-    /// `do_step` checks its end configuration, `set_real` in step mode the new one.
-    const CHECKS_OWN_OUTPUTS: bool = true;
+    // The contract of Model: `set_real` checks before it assigns, or restores what it
+    // assigned, and in step mode checks the new configuration; `do_step` checks its end one.
 
     fn new() -> Self {
         let params = Parameters {
