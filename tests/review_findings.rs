@@ -92,3 +92,88 @@ fn a_stale_state_handle_never_reaches_a_newer_state() {
         assert_eq!(f.free_state(b), OK);
     }
 }
+
+/// A master's logger that calls back into the library while an FMU-state function reports a
+/// refusal (here: a state of the other model) is answered, not deadlocked on the registry of
+/// live states.
+#[test]
+fn a_logger_may_call_state_functions_from_within_a_state_call() {
+    use dropjump_fmu::fmi2::ffi::*;
+    use std::ffi::{c_char, c_int, c_void};
+    use std::sync::atomic::{AtomicI32, Ordering};
+
+    struct Reentry {
+        other: Fmi2Component,
+        state: Fmi2FmuState,
+        answered: AtomicI32,
+    }
+    // Called as logger(env, name, status, category, "%s", message): see tests/common.
+    unsafe extern "C" fn reenter(
+        env: *mut c_void,
+        _: *const c_char,
+        _: c_int,
+        _: *const c_char,
+        _: *const c_char,
+        _: *const c_char,
+    ) {
+        let r = unsafe { &*(env as *const Reentry) };
+        let mut size = 0usize;
+        let s = unsafe { fmi2SerializedFMUstateSize(r.other, r.state, &mut size) };
+        r.answered.store(s, Ordering::SeqCst);
+    }
+    type Plain = unsafe extern "C" fn(
+        *mut c_void,
+        *const c_char,
+        c_int,
+        *const c_char,
+        *const c_char,
+        *const c_char,
+    );
+
+    let mut muscle = Fmu::new(Which::Mtu);
+    muscle.init();
+    let (s, foreign) = muscle.get_state();
+    assert_eq!(s, OK);
+    let (s, own) = muscle.get_state();
+    assert_eq!(s, OK);
+    let reentry = Box::new(Reentry {
+        other: muscle.c,
+        state: own,
+        answered: AtomicI32::new(-1),
+    });
+    let mut cb = callbacks(std::ptr::null());
+    cb.component_environment = &*reentry as *const Reentry as *mut c_void;
+    // SAFETY: a non-variadic callee of the one argument the FMU passes (see tests/common).
+    cb.logger = Some(unsafe { std::mem::transmute::<Plain, _>(reenter as Plain) });
+    let leg = instantiate_raw(Some("leg"), 1, Some(Which::Leg.info().guid), Some(&cb));
+    assert!(!leg.is_null());
+    // The leg refuses the muscle's state and logs why; its logger asks the muscle about one of
+    // its own states. Run where a deadlock fails the test instead of hanging it.
+    let (leg_addr, foreign_addr) = (leg as usize, foreign as usize);
+    let (done, finished) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        let mut size = 0usize;
+        let s = unsafe {
+            fmi2SerializedFMUstateSize(
+                leg_addr as Fmi2Component,
+                foreign_addr as Fmi2FmuState,
+                &mut size,
+            )
+        };
+        let _ = done.send(s);
+    });
+    let Ok(status) = finished.recv_timeout(std::time::Duration::from_secs(20)) else {
+        // Freeing the muscle would wait on the same lock: leave it to the process's end.
+        std::mem::forget(muscle);
+        panic!("the state call deadlocked in its own logger");
+    };
+    assert_eq!(status, ERROR, "a state of the other model is refused");
+    assert_eq!(
+        reentry.answered.load(Ordering::SeqCst),
+        OK,
+        "the logger's call into the library was answered"
+    );
+    unsafe { fmi2FreeInstance(leg) };
+    assert_eq!(muscle.free_state(foreign), OK);
+    assert_eq!(muscle.free_state(own), OK);
+}

@@ -517,11 +517,27 @@ fn live_states() -> std::sync::MutexGuard<'static, LiveStates> {
     LIVE_STATES.lock().unwrap_or_else(|e| e.into_inner())
 }
 
-/// Runs `f` on the live state behind `handle`; None if there is none.
+/// Runs `f` on the live state behind `handle`; None if there is none. The state is taken out
+/// of the registry while `f` runs and put back after, so the lock is not held across the
+/// instance's work (whose logger may call into this library again).
 fn with_state<R>(handle: Fmi2FmuState, f: impl FnOnce(&mut BoxedState) -> R) -> Option<R> {
-    let mut live = live_states();
-    let entry = live.states.iter_mut().find(|e| e.0 == handle as usize)?;
-    Some(f(&mut entry.2))
+    let entry = {
+        let mut live = live_states();
+        let i = live.states.iter().position(|e| e.0 == handle as usize)?;
+        live.states.swap_remove(i)
+    };
+    // Put back on drop, so also if `f` panics (the caller catches it).
+    struct PutBack(Option<(usize, usize, BoxedState)>);
+    impl Drop for PutBack {
+        fn drop(&mut self) {
+            if let Some(entry) = self.0.take() {
+                live_states().states.push(entry);
+            }
+        }
+    }
+    let mut held = PutBack(Some(entry));
+    let (_, _, state) = held.0.as_mut()?;
+    Some(f(state))
 }
 
 /// Hands a new state to the master, owned by component `c`.
