@@ -4,5 +4,5 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
 cargo build --release
-cargo run --release -- package
+# dropjump packages fmus/*.fmu and fmus/DropJump.ssp from this build before it runs.
 cargo run --release -- dropjump --out out "$@"
