@@ -210,27 +210,29 @@ impl ForceVelocity {
     pub const V_MAX: f64 = 2.5;
 
     /// The velocity at which the CE produces `force_ratio` = φ_CEV, clamped to
-    /// [V_MIN, V_MAX]; the flag is true where the lengthening limit clamps.
+    /// [V_MIN, V_MAX]: exactly V_MAX where the force asks for more than the fastest
+    /// lengthening (the thesis' rupture), and below it everywhere else.
     #[inline]
-    pub fn inverse(&self, force_ratio: f64) -> (f64, bool) {
+    pub fn inverse(&self, force_ratio: f64) -> f64 {
         let angle = Self::D * (force_ratio - Self::A);
         let half_pi = std::f64::consts::FRAC_PI_2;
         if angle >= half_pi {
-            return (Self::V_MAX, true);
+            return Self::V_MAX;
         }
         if angle <= -half_pi {
-            return (Self::V_MIN, false);
+            return Self::V_MIN;
         }
         let v = (angle.tan() - Self::B) * (1.0 / Self::C);
+        // Not clamp: a NaN ratio gives V_MIN, as the angle tests above let it through.
         if v >= Self::V_MAX {
-            (Self::V_MAX, true)
+            Self::V_MAX
         } else {
-            (v.max(Self::V_MIN), false)
+            v.max(Self::V_MIN)
         }
     }
     /// dv/dφ_CEV of the inverse, 0 where it is clamped.
     pub fn inverse_derivative(&self, force_ratio: f64) -> f64 {
-        let (v, _) = self.inverse(force_ratio);
+        let v = self.inverse(force_ratio);
         if v <= Self::V_MIN || v >= Self::V_MAX {
             0.0
         } else {
@@ -422,25 +424,27 @@ mod tests {
         for (v, f) in [(-2.0, 0.0), (0.0, 1.0), (2.5, 1.4), (-0.2, 0.5)] {
             assert!(close(fv.value(v), f, 1e-12), "φ_CEV({v}) = {}", fv.value(v));
             if v > ForceVelocity::V_MIN && v < ForceVelocity::V_MAX {
-                assert!(close(fv.inverse(f).0, v, 1e-8));
+                assert!(close(fv.inverse(f), v, 1e-8));
             }
         }
-        assert_eq!(
-            fv.inverse(1.5),
-            (ForceVelocity::V_MAX, true),
-            "rupture clamps"
-        );
-        assert_eq!(fv.inverse(-0.5).0, ForceVelocity::V_MIN);
-        // Rupture is exactly where the inverse returns the fastest lengthening (what
-        // Configuration::rupture relies on), on both sides of the clamp and across it.
+        assert_eq!(fv.inverse(1.5), ForceVelocity::V_MAX, "rupture clamps");
+        assert_eq!(fv.inverse(-0.5), ForceVelocity::V_MIN);
+        // The inverse reaches the fastest lengthening (what Configuration::rupture tests for)
+        // where the force asks for at least φ_CEV(V_MAX) = 1.4, and only there; the two sides
+        // of the clamp are told apart to within rounding of the curve's value there.
+        let at_max = fv.value(ForceVelocity::V_MAX);
         for k in 0..=20_000 {
-            let (v, rupture) = fv.inverse(-0.5 + 2.5 * k as f64 / 20_000.0);
-            assert_eq!(rupture, v >= ForceVelocity::V_MAX, "at v = {v}");
+            let force = -0.5 + 2.5 * k as f64 / 20_000.0;
+            let v = fv.inverse(force);
+            assert!(v <= ForceVelocity::V_MAX, "at φ = {force}");
+            if (force - at_max).abs() > 1e-12 {
+                assert_eq!(v >= ForceVelocity::V_MAX, force > at_max, "at φ = {force}");
+            }
         }
         check_derivative(&fv, &[-1.5, -0.1, 0.0, 0.5, 2.0], 1e-6);
         check_integral(&fv, 0.0, &[-2.0, -0.5, 1.0, 2.5], 1e-9);
         let h = 1e-6;
-        let fd = (fv.inverse(0.8 + h).0 - fv.inverse(0.8 - h).0) / (2.0 * h);
+        let fd = (fv.inverse(0.8 + h) - fv.inverse(0.8 - h)) / (2.0 * h);
         assert!(close(fd, fv.inverse_derivative(0.8), 1e-6));
     }
 

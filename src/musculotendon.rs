@@ -173,7 +173,7 @@ pub fn balanced_configuration(
     // Eq. 18: the force–velocity factor the CE must supply to carry the SE force. The
     // reciprocal needs only λ_CE, so it is ready before φ_SE: no division after the solve.
     let per_isometric = 1.0 / (activation * phi_cel);
-    let (v_ce, _) = ForceVelocity.inverse(phi_se * per_isometric);
+    let v_ce = ForceVelocity.inverse(phi_se * per_isometric);
     let (k_t, k_pe) = (dphi_t * per_t0, ParallelElastic.derivative(lambda_m));
     let stiffness = k_t + k_se + k_pe;
     let per_stiffness = if stiffness > 0.0 {
@@ -199,7 +199,7 @@ pub fn balanced_configuration(
 
 impl Configuration {
     /// The force asks for more than the fastest lengthening (the thesis' "rupture"): v_CE is
-    /// held at its maximum, which [`ForceVelocity::inverse`] returns exactly there and only there.
+    /// held at its maximum, which [`ForceVelocity::inverse`] returns there and only there.
     pub fn rupture(&self) -> bool {
         self.v_ce >= ForceVelocity::V_MAX
     }
