@@ -1,8 +1,7 @@
 //! fmi2DoStep through the C ABI (the exported functions, called in-process), and the whole
 //! coupled drop jump the way a master drives it.
 
-#[path = "workloads.rs"]
-mod workloads;
+use dropjump_testkit::workloads;
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use dropjump_fmu::fmi2::ffi::*;

@@ -1,4 +1,4 @@
-//! The fuzzer of tests/common/fuzz.rs: random sequences of FMI 2.0 calls into both FMUs.
+//! The fuzzer of crates/testkit/src/fuzz.rs: random sequences of FMI 2.0 calls into both FMUs.
 //!
 //!     cargo run --release --example fuzz_calls -- --seconds 60          # what CI runs
 //!     cargo run --release --example fuzz_calls -- --seconds 3600 --save # longer; keeps new inputs
@@ -11,16 +11,14 @@
 //! fails. Each input is written to target/fuzz-current-input before it runs, so an abort
 //! leaves it behind.
 
-#[path = "../tests/common/mod.rs"]
-mod common;
 
-use common::fuzz::{install_panic_hook, run, Coverage};
-use common::Rng;
+use dropjump_testkit::fuzz::{install_panic_hook, run, Coverage};
+use dropjump_testkit::Rng;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 fn hash(data: &[u8]) -> String {
-    format!("{:016x}", common::fnv1a(data))
+    format!("{:016x}", dropjump_testkit::fnv1a(data))
 }
 
 fn mutate(rng: &mut Rng, corpus: &[Vec<u8>]) -> Vec<u8> {

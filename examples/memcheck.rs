@@ -13,16 +13,9 @@
 //! after its first tenth (meaningful without valgrind). `--leak-one-instance` leaves one
 //! instance unfreed, to see valgrind fail.
 
-#[path = "../tests/common/mod.rs"]
-mod common;
-#[path = "../tests/common/fmi3.rs"]
-#[allow(dead_code)]
-mod fmi3;
-#[path = "../tests/common/me.rs"]
-#[allow(dead_code)]
-mod me;
+use dropjump_testkit::fmi3;
 
-use common::*;
+use dropjump_testkit::*;
 use fmi3::{Fmu3, Iface};
 
 fn vm_rss_kb() -> u64 {

@@ -11,9 +11,7 @@
 //! freeing. It prints `{"steps": …, "median_s": …, "min_s": …, "repeats": …}` and writes
 //! `time,F_MT` at every multiple of 1 ms (the comparison grid) to FORCE.csv.
 
-#[path = "../benches/workloads.rs"]
-#[allow(dead_code)]
-mod workloads;
+use dropjump_testkit::workloads;
 
 use dropjump_fmu::fmi2::ffi::*;
 use dropjump_fmu::fmu::musculotendon_unit::interface::{vr, GUID};

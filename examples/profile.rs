@@ -2,9 +2,7 @@
 //! `valgrind --tool=callgrind target/release/examples/profile mt|jump4|jump3`, or
 //! `perf record target/release/examples/profile jump4 500` for where the cycles go.
 
-#[path = "../benches/workloads.rs"]
-#[allow(dead_code)]
-mod workloads;
+use dropjump_testkit::workloads;
 
 use dropjump_fmu::fmi2::ffi::*;
 use std::hint::black_box;

@@ -1,21 +1,14 @@
 //! Stålbom's (2008) musculotendon unit and foot–shank model, as FMI 2.0 and FMI 3.0 FMUs
 //! for co-simulation and model exchange.
 //!
-//! Physics (`curves`, `musculotendon`, `foot_shank`, `ode`) is plain Rust and knows nothing
-//! of FMI; `layer` is the one FMI layer (state machine, checks, serialized state); `fmu`
+//! The physics is the `dropjump-physics` crate, which knows nothing of FMI; `layer` is the one FMI layer (state machine, checks, serialized state); `fmu`
 //! binds each model to its model description; `fmi2` and `fmi3` are the thin C ABIs over
 //! the layer, sharing `abi` (the only `unsafe` code).
 mod abi;
-pub mod coupling;
-pub mod curves;
 pub mod fmi2;
 pub mod fmi3;
 pub mod fmu;
-pub mod foot_shank;
 pub mod layer;
-pub mod muscle_sets;
-pub mod musculotendon;
-pub mod ode;
 
 /// Which sources this library was built from (a hash of them, see build.rs). Every instance
 /// logs it at instantiation (logEvents), which also keeps it in the shared library, where the

@@ -7,9 +7,8 @@
 //! Reference times are from `tests/python/leg_reference.py` (an independent Lagrangian,
 //! scipy DOP853 at rtol 1e-12 with event location); `test_footshank_contact.py` recomputes them.
 
-mod common;
 
-use common::*;
+use dropjump_testkit::*;
 use dropjump_fmu::fmi2::ffi::*;
 
 const TERMINATED: i32 = 3;

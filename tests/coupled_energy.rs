@@ -8,9 +8,8 @@
 //! The leg side (E_kin, E_pot, conservation with a spring for a muscle) is tested in
 //! `tests/contact_events.rs`.
 
-mod common;
 
-use common::*;
+use dropjump_testkit::*;
 use dropjump_fmu::fmi2::ffi::*;
 
 fn vr(which: Which, name: &str) -> u32 {

@@ -3,12 +3,11 @@
 //! finite, forces non-negative and physically bounded, the leg's angles inside its geometry.
 //! What the FMUs do at the edges is printed (run with --nocapture).
 
-mod common;
 
-use common::*;
-use dropjump_fmu::curves::Tendon;
+use dropjump_testkit::*;
+use dropjump_physics::curves::Tendon;
 use dropjump_fmu::fmu::{foot_shank, musculotendon_unit};
-use dropjump_fmu::musculotendon::Parameters;
+use dropjump_physics::musculotendon::Parameters;
 
 fn mt_params() -> Parameters {
     use musculotendon_unit::interface::start;
@@ -83,7 +82,7 @@ fn assert_mt_energies(f: &Fmu, when: &str) {
     }
     let (e, lse) = (get(f, "E_SE"), get(f, "lambda_SE"));
     let p = mt_params();
-    let slack = dropjump_fmu::curves::SeriesElastic::slack_length();
+    let slack = dropjump_physics::curves::SeriesElastic::slack_length();
     if lse >= slack {
         assert!(e >= 0.0, "{when}: E_SE = {e} at λ_SE = {lse}");
     } else {

@@ -2,14 +2,13 @@
 //! as the `der(l_MT)` and `der(F_MT)` input variables) is the FMI 2.0 run, bit for bit: one
 //! layer and one model behind both ABIs, driven by the one coupling loop.
 
-use dropjump_fmu::coupling::{self, Port, Wiring};
+use dropjump_coupling::{self as coupling, Port};
 use dropjump_fmu::fmi3::ffi::*;
 use dropjump_fmu::fmu::{foot_shank, musculotendon_unit};
 use dropjump_fmu::layer::instance::Model;
 use std::ffi::CString;
 
-mod common;
-use common::{Driven, Fmu, Which, OK};
+use dropjump_testkit::{Driven, Fmu, Which, OK};
 
 /// An FMI 3.0 co-simulation instance driven by `coupling`.
 struct Fmi3(Fmi3Instance, &'static [(u32, u32)]);
@@ -110,7 +109,7 @@ fn fmi3_run(steps: usize, h: f64) -> Vec<Vec<u64>> {
     coupling::drop_jump(
         &mut leg,
         &mut mus,
-        &Wiring::of_these_models(),
+        &dropjump_testkit::wiring(),
         steps,
         h,
         |_| (0.0, 0.0),
@@ -144,7 +143,7 @@ fn fmi2_run(steps: usize, h: f64) -> Vec<Vec<u64>> {
     coupling::drop_jump(
         &mut Driven(leg),
         &mut Driven(mus),
-        &Wiring::of_these_models(),
+        &dropjump_testkit::wiring(),
         steps,
         h,
         |_| (0.0, 0.0),

@@ -3,11 +3,9 @@
 //! FMI 2.0 and FMI 3.0 instances side by side, and instances made and freed on other threads.
 //! Every trajectory is bit for bit the one a single instance alone in the process computes.
 
-mod common;
-#[path = "common/fmi3.rs"]
-mod fmi3;
+use dropjump_testkit::fmi3;
 
-use common::*;
+use dropjump_testkit::*;
 use fmi3::*;
 
 const STEPS: usize = 100;

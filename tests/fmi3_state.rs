@@ -4,11 +4,9 @@
 //! does the coupled drop jump with both states restored. The FMI 3.0 co-simulation run is the
 //! FMI 2.0 one bit for bit.
 
-mod common;
-#[path = "common/fmi3.rs"]
-mod fmi3;
+use dropjump_testkit::fmi3;
 
-use common::*;
+use dropjump_testkit::*;
 use fmi3::*;
 
 const H: f64 = 1e-3;

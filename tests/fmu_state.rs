@@ -2,10 +2,9 @@
 //! serialized and deserialized (in the same or another instance), replays the rest of a run
 //! bit for bit; so does the coupled drop jump with both states restored.
 
-mod common;
 
-use common::*;
-use dropjump_fmu::coupling::{Coupling, Wiring};
+use dropjump_testkit::*;
+use dropjump_coupling::Coupling;
 
 const H: f64 = 1e-3;
 
@@ -64,7 +63,7 @@ fn states_from_before_initialization_restore_the_phase() {
     }
 }
 
-/// `steps` steps of the coupled drop jump (`dropjump_fmu::coupling`, the Rust master's loop),
+/// `steps` steps of the coupled drop jump (`dropjump_coupling`, the Rust master's loop),
 /// recording both FMUs' Reals at every communication point.
 fn drop_jump(
     coupling: &mut Coupling,
@@ -98,7 +97,7 @@ fn coupled_start() -> (Coupling, Fmu, Fmu) {
     let coupling = Coupling::start(
         &mut Driven(&mut leg),
         &mut Driven(&mut mus),
-        &Wiring::of_these_models(),
+        &dropjump_testkit::wiring(),
         1e-4,
         |_| (0.0, 0.0),
     )

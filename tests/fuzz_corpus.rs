@@ -1,9 +1,8 @@
 //! The fuzz corpus (fuzz/corpus) and every input that once broke a property
 //! (fuzz/regressions) replay without breaking one. The fuzzer itself is examples/fuzz_calls.rs.
 
-mod common;
 
-use common::fuzz::{install_panic_hook, run, Coverage};
+use dropjump_testkit::fuzz::{install_panic_hook, run, Coverage};
 
 #[test]
 fn every_corpus_and_regression_input_replays_cleanly() {

@@ -1,12 +1,11 @@
 //! The fuzzer's property as a proptest: random byte strings, decoded into sequences of FMI
-//! calls on both FMUs by the same decoder as `examples/fuzz_calls.rs` (tests/common/fuzz.rs),
+//! calls on both FMUs by the same decoder as `examples/fuzz_calls.rs` (crates/testkit/src/fuzz.rs),
 //! never panic, abort or leave a non-finite output behind an fmi2OK. proptest shrinks a
 //! failing input and keeps it in `proptest-regressions/`; the time-budgeted, corpus-keeping
 //! fuzzer runs in CI after the tests (scripts/test.sh).
 
-mod common;
 
-use common::fuzz::{install_panic_hook, run, Coverage};
+use dropjump_testkit::fuzz::{install_panic_hook, run, Coverage};
 use proptest::prelude::*;
 
 proptest! {

@@ -14,11 +14,9 @@
 //!     cargo test --release --test hostile -- state/    # the cases whose name contains state/
 //!     cargo test --release --test hostile -- --list
 
-#[path = "common/cases.rs"]
-mod cases;
-mod common;
+use dropjump_testkit::cases;
 
-use common::*;
+use dropjump_testkit::*;
 use dropjump_fmu::fmi2::ffi::*;
 use dropjump_fmu::layer::variables::{Causality, Variability, Variable};
 use std::ffi::{c_char, c_int, c_uint, CString};
@@ -1185,7 +1183,7 @@ fn non_finite(f: &Fmu) -> Option<String> {
     (!bad.is_empty()).then(|| bad.join(", "))
 }
 
-// --- the driver (tests/common/cases.rs, shared with the FMI 2.0 ME and FMI 3.0 suites) ----------
+// --- the driver (crates/testkit/src/cases.rs, shared with the FMI 2.0 ME and FMI 3.0 suites) ----------
 
 /// Cases that fail for a reason reported and not yet fixed (a finding, not a weakened test).
 /// They still run; their failure is printed but does not fail the suite, and one that passes

@@ -17,13 +17,10 @@
 //!     cargo test --release --test hostile_fmi3 -- state/me/ # the cases whose name contains state/me/
 //!     cargo test --release --test hostile_fmi3 -- --list
 
-#[path = "common/cases.rs"]
-mod cases;
-mod common;
-#[path = "common/fmi3.rs"]
-mod fmi3;
+use dropjump_testkit::cases;
+use dropjump_testkit::fmi3;
 
-use common::{bad_states, nx, nz, state_name, CoSimFmu, Which, BOTH, DISCARD, ERROR, OK, WARNING};
+use dropjump_testkit::{bad_states, nx, nz, state_name, CoSimFmu, Which, BOTH, DISCARD, ERROR, OK, WARNING};
 use dropjump_fmu::fmi3::ffi::*;
 use dropjump_fmu::layer::variables::Kind;
 use fmi3::*;
@@ -1361,14 +1358,14 @@ fn null_instance() {
 /// An FMI 2.0 instance handle given to every fmi3 function: fmi3Error, a message naming the
 /// fmi3 function, nothing changed.
 fn fmi2_handle(w: Which, iface: Iface) {
-    use common::Fmu;
+    use dropjump_testkit::Fmu;
     let d = donor(w, iface);
     let mut f = match iface {
         Iface::Cs => Fmu::new(w),
         Iface::Me => {
-            let book = common::new_book();
-            let cb = common::callbacks(&*book);
-            let c = common::instantiate_raw(Some("me"), 0, Some(w.info().guid), Some(&cb));
+            let book = dropjump_testkit::new_book();
+            let cb = dropjump_testkit::callbacks(&*book);
+            let c = dropjump_testkit::instantiate_raw(Some("me"), 0, Some(w.info().guid), Some(&cb));
             Fmu {
                 c,
                 which: w,

@@ -17,13 +17,10 @@
 //!     cargo test --release --test hostile_me -- allowed/  # the cases whose name contains allowed/
 //!     cargo test --release --test hostile_me -- --list
 
-#[path = "common/cases.rs"]
-mod cases;
-mod common;
-#[path = "common/me.rs"]
-mod me;
+use dropjump_testkit::cases;
+use dropjump_testkit::me;
 
-use common::*;
+use dropjump_testkit::*;
 use dropjump_fmu::fmi2::ffi::*;
 use me::*;
 use std::ffi::c_char;

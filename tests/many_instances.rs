@@ -2,9 +2,8 @@
 //! thread on several threads, each with its own input. Every trajectory is bit for bit the
 //! one a single instance alone in the process computes.
 
-mod common;
 
-use common::*;
+use dropjump_testkit::*;
 
 const STEPS: usize = 100;
 const H: f64 = 1e-3;

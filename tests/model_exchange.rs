@@ -2,9 +2,7 @@
 //! master through the FMI 2.0 C functions (benches/workloads.rs): it reaches the converged
 //! poses of the co-simulation runs (h → 0), with no coupling error to converge away.
 
-#[path = "../benches/workloads.rs"]
-#[allow(dead_code)]
-mod workloads;
+use dropjump_testkit::workloads;
 
 use dropjump_fmu::fmu::foot_shank::interface::vr;
 use workloads::model_exchange_drop_jump;

@@ -7,7 +7,7 @@ use dropjump_fmu::fmi2::ffi::*;
 use dropjump_fmu::fmi3::ffi::*;
 use dropjump_fmu::fmu::foot_shank::interface::{vr as leg_vr, GUID as LEG};
 use dropjump_fmu::fmu::musculotendon_unit::interface::{vr, GUID as MUSCLE};
-use dropjump_fmu::musculotendon::MIN_ACTIVATION;
+use dropjump_physics::musculotendon::MIN_ACTIVATION;
 use std::ffi::CString;
 use std::ptr::{null, null_mut};
 

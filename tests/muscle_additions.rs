@@ -3,10 +3,9 @@
 //! the work done on the unit and by its CE against the energy it stores, and slack and zero
 //! activation as ordinary use.
 
-mod common;
 
-use common::*;
-use dropjump_fmu::musculotendon::MIN_ACTIVATION;
+use dropjump_testkit::*;
+use dropjump_physics::musculotendon::MIN_ACTIVATION;
 
 const TAU_ACT: f64 = 0.010;
 const TAU_DEACT: f64 = 0.040;

@@ -9,7 +9,7 @@
 //! --release --test muscle_defaults -- --nocapture`, which prints them: FNV-1a 64 over the
 //! little-endian bits of every output that existed then (`ORIGINAL_OUTPUTS`, in that order)
 //! at every communication point. The drop jump's hash was recorded again the same way at
-//! 80b2e81 when tests/common's drop jump became `dropjump_fmu::coupling`'s (the Rust
+//! 80b2e81 when tests/common's drop jump became `dropjump_coupling`'s (the Rust
 //! master's Gauss–Seidel recipe; issue 13), with src/coupling.rs copied in too.
 //!
 //! One deliberate change is left out of the random histories, which jump the length by up to
@@ -18,9 +18,8 @@
 //! changes by exactly the work done (docs/thesis-notes.md). Those runs hash every original
 //! output but E_SE; E_SE below slack is checked against its closed form in tests/extreme.rs.
 
-mod common;
 
-use common::*;
+use dropjump_testkit::*;
 
 /// The Real outputs and locals of the model description at commit 80b2e81.
 const ORIGINAL_OUTPUTS: [&str; 19] = [
@@ -87,7 +86,7 @@ impl Record {
     }
 }
 
-/// The thesis' drop jump (tests/common `drop_jump`), 2200 steps of 1e-4 s.
+/// The thesis' drop jump (`dropjump_testkit::drop_jump`), 2200 steps of 1e-4 s.
 fn drop_jump_record() -> Record {
     let mut record = Record::new(&[]);
     drop_jump(2200, 1e-4, |_| {}, |_, mus| record.add(mus));

@@ -1,9 +1,8 @@
 //! Call sequences an independent review of the FMI layer and the models found mishandled;
 //! each test fails on the code before its fix.
 
-mod common;
 
-use common::*;
+use dropjump_testkit::*;
 
 /// A state serialized before initialization, with parameters that are inconsistent for the
 /// moment (as they may be while a master sets them one by one), deserializes again.
@@ -107,7 +106,7 @@ fn a_logger_may_call_state_functions_from_within_a_state_call() {
         state: Fmi2FmuState,
         answered: AtomicI32,
     }
-    // Called as logger(env, name, status, category, "%s", message): see tests/common.
+    // Called as logger(env, name, status, category, "%s", message): see crates/testkit.
     unsafe extern "C" fn reenter(
         env: *mut c_void,
         _: *const c_char,
@@ -143,7 +142,7 @@ fn a_logger_may_call_state_functions_from_within_a_state_call() {
     });
     let mut cb = callbacks(std::ptr::null());
     cb.component_environment = &*reentry as *const Reentry as *mut c_void;
-    // SAFETY: a non-variadic callee of the one argument the FMU passes (see tests/common).
+    // SAFETY: a non-variadic callee of the one argument the FMU passes (see crates/testkit).
     cb.logger = Some(unsafe { std::mem::transmute::<Plain, _>(reenter as Plain) });
     let leg = instantiate_raw(Some("leg"), 1, Some(Which::Leg.info().guid), Some(&cb));
     assert!(!leg.is_null());

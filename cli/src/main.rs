@@ -14,7 +14,7 @@ macro_rules! say {
 
 use app::scenario::Scenario;
 use clap::{Args, Parser, Subcommand};
-use dropjump_fmu::muscle_sets;
+use dropjump_physics::muscle_sets;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 

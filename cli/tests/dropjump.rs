@@ -808,13 +808,9 @@ fn a_50_cm_drop_needs_more_than_6_kn_per_unit_before_the_heel_touches() {
     // Why the physical scenario drops from 5 cm: the leg comes to rest (θ̇1 = 0) before the
     // heel touches only if the two units absorb its kinetic energy and the fall of its mass
     // over the MT excursion that the foot's 20° leave, W = n ∫ F dl_MT ≤ n F_peak Δl_MT.
-    use dropjump_fmu::fmu::FootShank;
-    use dropjump_fmu::foot_shank::{Leg, TorqueModel, SOLE_OFFSET};
+    use dropjump_physics::foot_shank::{Leg, TorqueModel, SOLE_OFFSET};
     // Table 3 of the thesis, both legs (the FMU's start values), with the virtual work.
-    let leg = Leg {
-        torque_model: TorqueModel::VirtualWork,
-        ..FootShank::start_leg()
-    };
+    let leg = Leg::thesis(TorqueModel::VirtualWork);
     let contact = leg.kinematics(54f64.to_radians()).unwrap();
     let heel = leg.kinematics(SOLE_OFFSET + 1e-9).unwrap();
     let excursion = leg.mt_length(&heel).0 - leg.mt_length(&contact).0;

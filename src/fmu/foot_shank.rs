@@ -1,14 +1,14 @@
-//! `FootShank.fmu`: the leg of `crate::foot_shank` behind the FMI layer.
+//! `FootShank.fmu`: the leg of `dropjump_physics::foot_shank` behind the FMI layer.
 
-use crate::foot_shank::{
-    Acceleration, ContactEnd, Kinematics, Leg, MusclePath, OutOfReach, Segments, TorqueModel,
-    SOLE_OFFSET,
+use dropjump_physics::foot_shank::{
+    Acceleration, ContactEnd, Kinematics, Leg, MusclePath, OutOfReach, Reached, Segments,
+    StepFailure, StepStart, Stepped, TorqueModel, EVENT_TIME_RESOLUTION, SOLE_OFFSET,
 };
 use crate::layer::calls::Interface;
 use crate::layer::instance::{first_non_finite_output, EventOutcome, Model, StepError};
 use crate::layer::state;
 use crate::layer::variables::ModelInfo;
-use crate::ode::{Integrator, QuickTrials, Rhs, BS32, DP54};
+use dropjump_physics::ode::{Integrator, QuickTrials};
 
 pub mod interface {
     include!(concat!(env!("OUT_DIR"), "/FootShank.rs"));
@@ -46,11 +46,6 @@ pub struct FootShank {
     /// force as it is set, not the force a step ended with.
     model_exchange: bool,
 }
-
-/// Width of the time interval to which a step's bisection brackets lift-off or heel
-/// contact [s]. Below the integration tolerance's own effect on the time (≈ 1e-9 s at the
-/// drop jump's GRF slope), so the tolerance, not the search, sets the accuracy.
-const EVENT_TIME_RESOLUTION: f64 = 1e-12;
 
 /// What output reads need at θ1: the kinematics and l_MT with dl_MT/dθ1.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -142,83 +137,6 @@ fn geometry<'a>(cache: &'a mut Option<Geometry>, leg: &Leg, theta1: f64) -> Opti
     cache.as_ref()
 }
 
-struct Motion<'a> {
-    leg: &'a Leg,
-    force: f64,
-    force_rate: f64,
-    t0: f64,
-    /// The state, kinematics and equation of motion of the last evaluation, and its time.
-    last: Option<([f64; 2], Kinematics, Acceleration, f64)>,
-    /// With `contactEvents`: the contact is watched at every accepted internal step.
-    watch: Option<Watch>,
-}
-
-/// What the internal steps of one communication step showed of the contact: the last time
-/// it was still on, and the first time it was over (with how), if it was.
-#[derive(Debug, Clone, Copy)]
-struct Watch {
-    on: f64,
-    over: Option<(f64, ContactEnd)>,
-}
-
-impl Motion<'_> {
-    fn force_at(&self, t: f64) -> f64 {
-        self.force + self.force_rate * (t - self.t0)
-    }
-}
-
-impl Rhs<2> for Motion<'_> {
-    type Error = OutOfReach;
-    #[inline(always)]
-    fn eval(&mut self, t: f64, y: &[f64; 2]) -> Result<[f64; 2], OutOfReach> {
-        let f = self.force_at(t);
-        let k = self.leg.kinematics(y[0])?;
-        let a = self.leg.acceleration_parts_at(&k, y[1]);
-        self.last = Some((*y, k, a, t));
-        Ok([y[1], a.at(f)])
-    }
-
-    /// Called on every accepted internal step, whose last stage (first same as last) was
-    /// evaluated at its solution `y`: there the contact is checked.
-    fn project(&mut self, y: &mut [f64; 2]) {
-        // Without contactEvents this is all a step pays for the watch.
-        let Some(watch) = self.watch else {
-            return;
-        };
-        let (None, Some((at, k, a, t))) = (watch.over, self.last) else {
-            return;
-        };
-        // The pairs here are first same as last, so the last evaluation is at `y`; were it
-        // not, the check is made there anyway.
-        let (k, a) = if at == *y {
-            (k, a)
-        } else {
-            match self.leg.kinematics(y[0]) {
-                Ok(k) => (k, self.leg.acceleration_parts_at(&k, y[1])),
-                Err(_) => return,
-            }
-        };
-        let end = self.leg.contact_end(&k, y[1], a.at(self.force_at(t)));
-        self.watch = Some(match end {
-            None => Watch { on: t, over: None },
-            Some(end) => Watch {
-                on: watch.on,
-                over: Some((t, end)),
-            },
-        });
-    }
-}
-
-/// A state inside a step found by integrating from the step's start: time after the
-/// start, state, derivative and the integrator that got there.
-#[derive(Debug, Clone, Copy)]
-struct Reached {
-    tau: f64,
-    y: [f64; 2],
-    dy: [f64; 2],
-    integrator: Integrator,
-}
-
 fn positive(name: &str, unit: &str, x: f64) -> Result<f64, String> {
     if x.is_finite() && x > 0.0 {
         Ok(x)
@@ -261,20 +179,6 @@ impl FootShank {
             ),
             torque_model: TorqueModel::Thesis,
             legs: start::N_LEGS,
-        }
-    }
-
-    /// The equation of motion from `t0` under the force set now and its rate, watching the
-    /// contact where `watch` says so.
-    #[inline]
-    fn motion(&self, t0: f64, watch: Option<Watch>) -> Motion<'_> {
-        Motion {
-            leg: &self.leg,
-            force: self.force,
-            force_rate: self.force_rate,
-            t0,
-            last: None,
-            watch,
         }
     }
 
@@ -429,71 +333,19 @@ impl FootShank {
 }
 
 impl FootShank {
-    /// The state `tau` after the start `t` of a step, integrated anew from the step's start
-    /// (`y0`, `dy0`) with the integrator as the step found it, and what ends the contact
-    /// there, if anything.
-    fn reach_inside(
-        &self,
-        t: f64,
-        tau: f64,
-        y0: [f64; 2],
-        dy0: [f64; 2],
-    ) -> Result<(Reached, Option<ContactEnd>), OutOfReach> {
-        let mut integrator = self.integrator;
-        let (y, dy) = if tau > 0.0 {
-            let mut motion = self.motion(t, None);
-            integrator.advance(&DP54, &mut motion, t, tau, y0, dy0)?
-        } else {
-            (y0, dy0)
-        };
-        let k = self.leg.kinematics(y[0])?;
-        let reached = Reached {
-            tau,
-            y,
-            dy,
-            integrator,
-        };
-        Ok((reached, self.leg.contact_end(&k, y[1], dy[1])))
-    }
-
-    /// The contact was on `bracket.0` and over (by `end`) `bracket.1` after the start `t` of
-    /// the step: bisection narrows the bracket to [`EVENT_TIME_RESOLUTION`], each trial
-    /// integrated from the step's start. Lift-off ends the step there, the take-off state
-    /// kept ([`StepError::Ended`]); heel contact discards the step with its time.
+    /// The contact ended inside the step from `t` over `h` after the state `reached`
+    /// (located to [`EVENT_TIME_RESOLUTION`] by [`Leg::step`]): lift-off ends the step there,
+    /// the take-off state kept ([`StepError::Ended`]); heel contact discards the step with
+    /// its time.
     #[cold]
     #[inline(never)]
     fn end_contact(
         &mut self,
         t: f64,
         h: f64,
-        y0: [f64; 2],
-        dy0: [f64; 2],
-        bracket: (f64, f64),
-        mut end: ContactEnd,
+        reached: Reached,
+        end: ContactEnd,
     ) -> Result<Option<String>, StepError> {
-        let (mut on, mut over) = bracket;
-        let mut reached = None;
-        while over - on > EVENT_TIME_RESOLUTION {
-            let mid = 0.5 * (on + over);
-            if !(mid > on && mid < over) {
-                break;
-            }
-            match self.reach_inside(t, mid, y0, dy0) {
-                Ok((r, None)) => (on, reached) = (mid, Some(r)),
-                Ok((_, Some(e))) => (over, end) = (mid, e),
-                // Past the knee's reach counts as past the end of the contact.
-                Err(_) => over = mid,
-            }
-        }
-        let reached = match reached {
-            Some(r) => r,
-            None => self.reach_inside(t, on, y0, dy0).map(|r| r.0).map_err(|e| {
-                StepError::Discard(format!(
-                    "the step from t = {t} s over {h} s: θ1 = {} rad is outside the geometry before the contact ends",
-                    e.theta1
-                ))
-            })?,
-        };
         let at = t + reached.tau;
         if end == ContactEnd::HeelContact {
             let foot = (reached.y[0] - SOLE_OFFSET).to_degrees();
@@ -765,47 +617,44 @@ impl Model for FootShank {
         let alpha_now = self
             .acceleration_now()
             .map_err(|e| StepError::Error(format!("θ1 = {} is outside the geometry", e.theta1)))?;
-        let y0 = [self.theta1, self.omega1];
-        let dy0 = [self.omega1, alpha_now];
-        if self.contact_events {
-            // A force set since the last step may end the contact before the step begins.
-            let (omega1, leg) = (self.omega1, self.leg);
-            let end = self
-                .geometry()
-                .and_then(|g| leg.contact_end(&g.kinematics, omega1, alpha_now));
-            if let Some(end) = end {
-                return self.end_contact(t, h, y0, dy0, (0.0, 0.0), end);
-            }
-        }
-        let mut motion = self.motion(
-            t,
-            self.contact_events.then_some(Watch { on: t, over: None }),
-        );
-        let mut integrator = self.integrator;
-        let mut trials = self.trials;
-        let reach = |e: OutOfReach| {
-            StepError::Discard(format!(
-                "the step from t = {t} s over {h} s would carry θ1 to {} rad, past the reach of the knee constraint (Eq. 21)",
-                e.theta1
-            ))
+        // With contactEvents the step checks the contact at its start, at θ1's geometry.
+        let kinematics = if self.contact_events {
+            self.geometry().map(|g| g.kinematics)
+        } else {
+            None
         };
-        let advanced =
-            integrator.advance_quick_first(&mut trials, &BS32, &DP54, &mut motion, t, h, y0, dy0);
-        // An end of the contact inside the step comes first, whatever the leg did after it.
-        if let Some(Watch {
-            on,
-            over: Some((over, end)),
-        }) = motion.watch
-        {
-            return self.end_contact(t, h, y0, dy0, (on - t, over - t), end);
-        }
-        let (y, dy) = advanced.map_err(reach)?;
-        // The last evaluation is at the end of the step (the last stage of the accepted one).
-        let (kinematics, motion) = match motion.last {
-            Some((at, k, a, _)) if at == y => (k, a),
-            _ => {
-                let k = self.leg.kinematics(y[0]).map_err(reach)?;
-                (k, self.leg.acceleration_parts_at(&k, y[1]))
+        let start = StepStart {
+            t,
+            y: [self.theta1, self.omega1],
+            dy: [self.omega1, alpha_now],
+            kinematics,
+            force: self.force,
+            force_rate: self.force_rate,
+        };
+        let stepped = self
+            .leg
+            .step(&start, h, self.integrator, self.trials, self.contact_events);
+        let (y, dy, kinematics, motion, integrator, trials) = match stepped {
+            Ok(Stepped::Completed {
+                y,
+                dy,
+                kinematics,
+                motion,
+                integrator,
+                trials,
+            }) => (y, dy, kinematics, motion, integrator, trials),
+            Ok(Stepped::ContactOver(reached, end)) => return self.end_contact(t, h, reached, end),
+            Err(StepFailure::PastReach(e)) => {
+                return Err(StepError::Discard(format!(
+                    "the step from t = {t} s over {h} s would carry θ1 to {} rad, past the reach of the knee constraint (Eq. 21)",
+                    e.theta1
+                )))
+            }
+            Err(StepFailure::OutsideBeforeContactEnd(e)) => {
+                return Err(StepError::Discard(format!(
+                    "the step from t = {t} s over {h} s: θ1 = {} rad is outside the geometry before the contact ends",
+                    e.theta1
+                )))
             }
         };
         let end = Geometry::new(&self.leg, kinematics);

@@ -1,15 +1,15 @@
-//! `MusculotendonUnit.fmu`: the MT unit of `crate::musculotendon` behind the FMI layer.
+//! `MusculotendonUnit.fmu`: the MT unit of `dropjump_physics::musculotendon` behind the FMI layer.
 
-use crate::curves::{Curve, ParallelElastic, Tendon};
+use dropjump_physics::curves::{Curve, ParallelElastic, Tendon};
 use crate::layer::calls::Interface;
 use crate::layer::instance::{first_non_finite_output, Model, StepError};
 use crate::layer::state;
 use crate::layer::variables::ModelInfo;
-use crate::musculotendon::{
+use dropjump_physics::musculotendon::{
     balanced_configuration, configuration, isometric_equilibrium, ActivationDynamics,
     Configuration, EquilibriumError, Musculotendon, Parameters, MIN_ACTIVATION,
 };
-use crate::ode::QuickTrials;
+use dropjump_physics::ode::QuickTrials;
 
 pub mod interface {
     include!(concat!(env!("OUT_DIR"), "/MusculotendonUnit.rs"));

@@ -1,13 +1,13 @@
 //! The thesis' drop jump (§5.2): FootShank.fmu and MusculotendonUnit.fmu coupled by
-//! `dropjump_fmu::coupling` (Gauss–Seidel, leg first, with first derivatives of l_MT and
+//! `dropjump_coupling` (Gauss–Seidel, leg first, with first derivatives of l_MT and
 //! F_MT), through FMI 2.0 or FMI 3.0.
 
 use super::excitation::Schedule;
 use super::master::{Driven, Fmu, Slave};
 use super::master3::Slave3;
 use super::table::Table;
-use dropjump_fmu::coupling::{Coupling, End, Wiring};
-use dropjump_fmu::foot_shank::{Leg, MusclePath, Segments, TorqueModel};
+use dropjump_coupling::{Coupling, End, Wiring};
+use dropjump_physics::foot_shank::{Leg, MusclePath, Segments, TorqueModel};
 use std::path::Path;
 
 #[derive(Debug, Clone)]
@@ -304,7 +304,7 @@ pub fn run_on(leg: &mut dyn Fmu, muscle: &mut dyn Fmu, opts: &Options) -> Result
 }
 
 /// The leg model with the parameters the leg FMU ran with, as the model library has it
-/// (`dropjump_fmu::foot_shank`): the one home of the leg's geometry for the figures.
+/// (`dropjump_physics::foot_shank`): the one home of the leg's geometry for the figures.
 fn leg_model(leg: &mut dyn Fmu) -> Result<Leg, String> {
     let mut real = |name: &str| leg.var(name).and_then(|v| leg.get_real(v.vr));
     let segments = Segments {

@@ -51,10 +51,10 @@ pub trait Fmu {
     fn do_step(&mut self, t: f64, h: f64) -> Result<Option<f64>, String>;
 }
 
-/// Any [`Fmu`] as the drop jump's loop (`dropjump_fmu::coupling`) drives it.
+/// Any [`Fmu`] as the drop jump's loop (`dropjump_coupling`) drives it.
 pub struct Driven<'a>(pub &'a mut dyn Fmu);
 
-impl dropjump_fmu::coupling::Port for Driven<'_> {
+impl dropjump_coupling::Port for Driven<'_> {
     type Error = String;
     fn set_real(&mut self, vr: u32, value: f64) -> Result<(), String> {
         self.0.set_real(vr, value)

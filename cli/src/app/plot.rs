@@ -8,7 +8,7 @@
 //! another `.ttf` file to use that instead. No font is embedded in the binary.
 
 use super::table::Table;
-use dropjump_fmu::foot_shank::{Leg, Pose};
+use dropjump_physics::foot_shank::{Leg, Pose};
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -20,7 +20,7 @@ use std::sync::OnceLock;
 
 /// Slack length of the series-elastic element, in optimal fibre lengths (Eq. 10).
 fn se_slack() -> f64 {
-    dropjump_fmu::curves::SeriesElastic::slack_length()
+    dropjump_physics::curves::SeriesElastic::slack_length()
 }
 
 const FONT_FAMILY: &str = "sans-serif";
@@ -811,7 +811,7 @@ fn draw_pose<DB: DrawingBackend>(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use dropjump_fmu::fmu::FootShank;
+    use dropjump_physics::foot_shank::TorqueModel;
 
     fn synthetic_table(n: usize) -> Table {
         let names = [
@@ -831,7 +831,7 @@ mod tests {
             "kneeHeight",
         ];
         let mut table = Table::new(names.iter().map(|s| s.to_string()).collect());
-        let leg = FootShank::start_leg();
+        let leg = Leg::thesis(TorqueModel::Thesis);
         for i in 0..n {
             let t = 0.22 * i as f64 / (n - 1) as f64;
             let s = (std::f64::consts::PI * t / 0.22).sin();
@@ -866,7 +866,7 @@ mod tests {
             .unwrap_or(0);
         let dir =
             std::env::temp_dir().join(format!("dropjump-plot-test-{}-{nanos}", std::process::id()));
-        let written = write_figures(&dir, &synthetic_table(41), &FootShank::start_leg())
+        let written = write_figures(&dir, &synthetic_table(41), &Leg::thesis(TorqueModel::Thesis))
             .expect("figures written");
         let expected = [
             "fig16_angles.png",

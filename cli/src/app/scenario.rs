@@ -10,7 +10,7 @@
 //!   pre-activation and stimulation schedule, one unit for the whole triceps surae with a
 //!   maximal shortening velocity of 10 l_Mopt/s, and a 5 cm drop.
 
-use dropjump_fmu::muscle_sets;
+use dropjump_physics::muscle_sets;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
 pub enum Scenario {

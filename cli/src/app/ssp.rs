@@ -13,7 +13,7 @@ use std::path::{Path, PathBuf};
 
 use super::package::{escape, write_zip, ZipEntry};
 use super::xml_elements::for_each_element;
-use dropjump_fmu::muscle_sets::{self, MuscleSet};
+use dropjump_physics::muscle_sets::{self, MuscleSet};
 
 /// File name of the package in the output directory.
 pub const SSP_FILE: &str = "DropJump.ssp";

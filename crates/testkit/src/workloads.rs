@@ -2,7 +2,7 @@
 //! master drives them. Shared by `benches/fmi.rs` (criterion) and `examples/profile.rs`
 //! (for callgrind and perf).
 
-use dropjump_fmu::coupling::{self, Port, Wiring};
+use dropjump_coupling::{self as coupling, Port};
 use dropjump_fmu::fmi2::ffi::*;
 use dropjump_fmu::fmu::{foot_shank, musculotendon_unit};
 use std::ffi::CString;
@@ -138,7 +138,7 @@ pub fn started_muscle_with_dynamics_and_pennation() -> Fmi2Component {
     m
 }
 
-/// An instance as `dropjump_fmu::coupling` drives it: this library's exported C functions.
+/// An instance as `dropjump_coupling` drives it: this library's exported C functions.
 struct InProcess(Fmi2Component);
 
 impl Port for InProcess {
@@ -176,7 +176,7 @@ fn ok(status: i32) -> Result<(), i32> {
     }
 }
 
-/// The coupled drop jump (`dropjump_fmu::coupling`, the Rust master's loop). Returns the
+/// The coupled drop jump (`dropjump_coupling`, the Rust master's loop). Returns the
 /// final foot angle [rad].
 pub fn drop_jump(steps: usize, h: f64) -> f64 {
     let mut leg = InProcess(instantiate(foot_shank::interface::GUID));
@@ -184,7 +184,7 @@ pub fn drop_jump(steps: usize, h: f64) -> f64 {
     let end = coupling::drop_jump(
         &mut leg,
         &mut mus,
-        &Wiring::of_these_models(),
+        &crate::wiring(),
         steps,
         h,
         |_| (0.0, 0.0),
@@ -297,7 +297,7 @@ impl ModelExchangeJump {
     }
 }
 
-impl dropjump_fmu::ode::Rhs<5> for ModelExchangeJump {
+impl dropjump_physics::ode::Rhs<5> for ModelExchangeJump {
     type Error = i32;
     fn eval(&mut self, t: f64, x: &[f64; 5]) -> Result<[f64; 5], i32> {
         self.apply(t, x)?;
@@ -319,7 +319,7 @@ pub fn model_exchange_drop_jump(
     tolerance: f64,
     mut each: impl FnMut(f64, &mut ModelExchangeJump),
 ) -> f64 {
-    use dropjump_fmu::ode::{Integrator, Rhs, DP54};
+    use dropjump_physics::ode::{Integrator, Rhs, DP54};
     let (mut jump, mut x) = ModelExchangeJump::start();
     let mut integrator = Integrator::new(tolerance);
     let h = duration / chunks as f64;

@@ -610,11 +610,12 @@ pub struct Musculotendon {
     /// ∫ φ_T dλ_MT and −∫ φ_SE dλ_CE since initialization, in F_iso · l_Mopt.
     pub work_mt: f64,
     pub work_ce: f64,
-    /// Last solved λ_SE, the warm start of the next force balance.
-    pub(crate) lambda_se: f64,
-    pub(crate) integrator: Integrator,
+    /// Last solved λ_SE, the warm start of the next force balance; with the integrator and
+    /// its trials, state that a saved unit carries (an FMU state) but a user never sets.
+    pub lambda_se: f64,
+    pub integrator: Integrator,
     /// When the integrator next tries a single Heun step over the interval.
-    pub(crate) trials: QuickTrials,
+    pub trials: QuickTrials,
 }
 
 /// Why a step cannot be taken: the MT length an input reaches inside it is not positive, or

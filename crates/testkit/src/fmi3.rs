@@ -1,10 +1,9 @@
 //! A small FMI 3.0 master on the C ABI of this library (co-simulation and model exchange), for
-//! the FMI 3.0 hostile-caller, state and many-instance tests. Like `common`'s FMI 2.0 master it
+//! the FMI 3.0 hostile-caller, state and many-instance tests. Like the FMI 2.0 master (`fmi2.rs`) it
 //! calls the `extern "C"` exports directly with raw pointers and records every logged message
-//! per instance. Included with `#[path = "common/fmi3.rs"] mod fmi3;` next to `mod common;`.
-#![allow(dead_code)]
+//! per instance.
 
-use crate::common::{nx, CoSimFmu, Entry, Which, OK, WARNING};
+use crate::{nx, CoSimFmu, Entry, Which, OK, WARNING};
 use dropjump_fmu::fmi3::ffi::*;
 use std::ffi::{c_char, c_void, CStr, CString};
 use std::ptr::{null, null_mut};
@@ -332,7 +331,7 @@ impl Fmu3 {
         let input = self.which.input();
         (0..steps)
             .map(|_| {
-                let (x, _) = crate::common::sine_input(self.which, self.time);
+                let (x, _) = crate::sine_input(self.which, self.time);
                 assert_eq!(self.set_f64(&[input], &[x]), OK, "{:?}", self.log());
                 let s = self.step(h);
                 assert!(

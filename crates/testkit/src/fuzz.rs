@@ -8,7 +8,8 @@
 //! initialization (fmi2GetRealStatus answers), every Real it reports with fmi2OK is finite.
 //! A step may well return fmi2Discard or fmi2Error: what is checked is that nothing breaks.
 
-use super::*;
+use crate::*;
+use dropjump_fmu::fmi2::ffi::*;
 use std::collections::BTreeSet;
 use std::sync::atomic::{AtomicBool, Ordering};
 

@@ -1,6 +1,8 @@
 //! The coupled drop jump's master algorithm, once: the Rust master (`cli`), the benchmarks
 //! and the tests all run it, each through its own way of calling an FMU (the `fmi` crate's
-//! import, or this library's exported C functions in-process).
+//! import, or the FMU library's exported C functions in-process) behind [`Port`], and each
+//! with its own [`Wiring`] (the value references, read from the model descriptions). It
+//! depends on nothing and knows no model: the wiring is the caller's.
 //!
 //! The recipe (docs/thesis-notes.md, "Coupling"): Gauss–Seidel, leg first. Each step the
 //! leg advances under the muscle force and its rate, then the muscle advances with l_MT
@@ -39,22 +41,6 @@ pub struct Wiring {
     pub muscle_length: u32,
     pub muscle_force: u32,
     pub muscle_excitation: Option<u32>,
-}
-
-impl Wiring {
-    /// The wiring of this library's two models.
-    pub fn of_these_models() -> Wiring {
-        use crate::fmu::foot_shank::interface::vr as leg;
-        use crate::fmu::musculotendon_unit::interface::vr as muscle;
-        Wiring {
-            leg_length: leg::L_MT,
-            leg_velocity: leg::V_MT,
-            leg_force: leg::F_MT,
-            muscle_length: muscle::L_MT,
-            muscle_force: muscle::F_MT,
-            muscle_excitation: None,
-        }
-    }
 }
 
 /// How a run ended.

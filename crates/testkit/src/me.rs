@@ -1,10 +1,8 @@
-//! FMI 2.0 model exchange on the C ABI, beside `common`'s co-simulation master: an instance of
+//! FMI 2.0 model exchange on the C ABI, beside the co-simulation master of `fmi2.rs`: an instance of
 //! fmuType fmi2ModelExchange, the model-exchange calls, and a fixed explicit-Euler run that
-//! a test can compare bit for bit. Included with `#[path = "common/me.rs"] mod me;` next to
-//! `mod common;`.
-#![allow(dead_code)]
+//! a test can compare bit for bit.
 
-use crate::common::*;
+use crate::*;
 use dropjump_fmu::fmi2::ffi::*;
 
 pub const ME: i32 = 0;

@@ -4,6 +4,8 @@
 //! The equation of motion in θ1 comes from the Lagrangian (Eq. 22):
 //! M(θ1) θ̈1 + C(θ1) θ̇1² + G(θ1) = Q, with M = Σ m p′², C = Σ m p′ p″ over the coordinates p(θ1).
 
+use crate::ode::{Integrator, QuickTrials, Rhs, BS32, DP54};
+
 /// Masses, lengths and inertias of Table 3 (both legs together) and gravity.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Segments {
@@ -348,6 +350,28 @@ impl Leg {
         }
     }
 
+    /// The thesis' leg: Table 3 (both legs together, thigh and HAT at the knee), the
+    /// Appendix's soleus path (LMTL 0.65, CMTA π/18, FMTF 1.07), g = 9.81 m/s².
+    pub fn thesis(torque_model: TorqueModel) -> Leg {
+        Leg {
+            segments: Segments {
+                foot_mass: 2.2,
+                foot_com: 0.095,
+                foot_length: 0.175,
+                foot_inertia: 0.008,
+                shank_mass: 7.5,
+                shank_com: 0.274,
+                shank_length: 0.435,
+                shank_inertia: 0.065,
+                knee_mass: 15.15 + 51.22,
+                gravity: 9.81,
+            },
+            path: MusclePath::new(0.65, std::f64::consts::PI / 18.0, 1.07),
+            torque_model,
+            legs: 2.0,
+        }
+    }
+
     /// Knee height above the ground [m].
     pub fn knee_height(&self, k: &Kinematics) -> f64 {
         self.segments.foot_length * k.s1 + self.segments.shank_length * k.s2
@@ -386,34 +410,277 @@ impl Leg {
     }
 }
 
-#[cfg(test)]
-pub(crate) mod tests {
-    use super::*;
-    use crate::ode::{Integrator, Rhs, DP54};
+// The step: the equation of motion over one communication step, with the contact watched.
 
-    pub fn thesis_leg(torque_model: TorqueModel) -> Leg {
-        Leg {
-            segments: Segments {
-                foot_mass: 2.2,
-                foot_com: 0.095,
-                foot_length: 0.175,
-                foot_inertia: 0.008,
-                shank_mass: 7.5,
-                shank_com: 0.274,
-                shank_length: 0.435,
-                shank_inertia: 0.065,
-                knee_mass: 15.15 + 51.22,
-                gravity: 9.81,
+/// Width of the time interval to which a step's bisection brackets lift-off or heel
+/// contact [s]. Below the integration tolerance's own effect on the time (≈ 1e-9 s at the
+/// drop jump's GRF slope), so the tolerance, not the search, sets the accuracy.
+pub const EVENT_TIME_RESOLUTION: f64 = 1e-12;
+
+/// Where a step starts: its time, θ1 and θ̇1 with their derivatives, the kinematics at θ1
+/// where they are known, and the input force F(t) = `force` + `force_rate` · (t − `t`).
+#[derive(Debug, Clone, Copy)]
+pub struct StepStart {
+    pub t: f64,
+    pub y: [f64; 2],
+    pub dy: [f64; 2],
+    pub kinematics: Option<Kinematics>,
+    pub force: f64,
+    pub force_rate: f64,
+}
+
+/// A state inside a step, found by integrating from the step's start: time after the
+/// start, state, derivative and the integrator that got there.
+#[derive(Debug, Clone, Copy)]
+pub struct Reached {
+    pub tau: f64,
+    pub y: [f64; 2],
+    pub dy: [f64; 2],
+    pub integrator: Integrator,
+}
+
+/// How a step of the leg ended.
+#[derive(Debug, Clone, Copy)]
+pub enum Stepped {
+    /// The whole step: the state and its derivative at the end, the kinematics and the
+    /// equation of motion there, and the integrator's state to carry on with.
+    Completed {
+        y: [f64; 2],
+        dy: [f64; 2],
+        kinematics: Kinematics,
+        motion: Acceleration,
+        integrator: Integrator,
+        trials: QuickTrials,
+    },
+    /// The contact ended inside the step (located to [`EVENT_TIME_RESOLUTION`]): the last
+    /// state in which it still held, and how it ended after it.
+    ContactOver(Reached, ContactEnd),
+}
+
+/// Why a step could not be taken.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum StepFailure {
+    /// The step would carry θ1 past the reach of the knee constraint (Eq. 21).
+    PastReach(OutOfReach),
+    /// The contact ends inside the step, and the state where it last held is outside the
+    /// geometry.
+    OutsideBeforeContactEnd(OutOfReach),
+}
+
+struct Motion<'a> {
+    leg: &'a Leg,
+    force: f64,
+    force_rate: f64,
+    t0: f64,
+    /// The state, kinematics and equation of motion of the last evaluation, and its time.
+    last: Option<([f64; 2], Kinematics, Acceleration, f64)>,
+    /// While the contact is watched, what the accepted internal steps showed of it.
+    watch: Option<Watch>,
+}
+
+/// What the internal steps of one communication step showed of the contact: the last time
+/// it was still on, and the first time it was over (with how), if it was.
+#[derive(Debug, Clone, Copy)]
+struct Watch {
+    on: f64,
+    over: Option<(f64, ContactEnd)>,
+}
+
+impl Motion<'_> {
+    fn force_at(&self, t: f64) -> f64 {
+        self.force + self.force_rate * (t - self.t0)
+    }
+}
+
+impl Rhs<2> for Motion<'_> {
+    type Error = OutOfReach;
+    #[inline(always)]
+    fn eval(&mut self, t: f64, y: &[f64; 2]) -> Result<[f64; 2], OutOfReach> {
+        let f = self.force_at(t);
+        let k = self.leg.kinematics(y[0])?;
+        let a = self.leg.acceleration_parts_at(&k, y[1]);
+        self.last = Some((*y, k, a, t));
+        Ok([y[1], a.at(f)])
+    }
+
+    /// Called on every accepted internal step, whose last stage (first same as last) was
+    /// evaluated at its solution `y`: there the contact is checked.
+    fn project(&mut self, y: &mut [f64; 2]) {
+        // Without watching, this is all a step pays for the watch.
+        let Some(watch) = self.watch else {
+            return;
+        };
+        let (None, Some((at, k, a, t))) = (watch.over, self.last) else {
+            return;
+        };
+        // The pairs here are first same as last, so the last evaluation is at `y`; were it
+        // not, the check is made there anyway.
+        let (k, a) = if at == *y {
+            (k, a)
+        } else {
+            match self.leg.kinematics(y[0]) {
+                Ok(k) => (k, self.leg.acceleration_parts_at(&k, y[1])),
+                Err(_) => return,
+            }
+        };
+        let end = self.leg.contact_end(&k, y[1], a.at(self.force_at(t)));
+        self.watch = Some(match end {
+            None => Watch { on: t, over: None },
+            Some(end) => Watch {
+                on: watch.on,
+                over: Some((t, end)),
             },
-            path: MusclePath::new(0.65, std::f64::consts::PI / 18.0, 1.07),
-            torque_model,
-            legs: 2.0,
+        });
+    }
+}
+
+impl Leg {
+    /// One step from `start` over `h` with the integrator as the last step left it (BS3
+    /// first while `trials` says so, else DP5(4)). With `watch_contact`, an end of the
+    /// contact (lift-off or heel contact, [`Leg::contact_end`]) at the start or inside the
+    /// step ends it there, whatever the leg did after it.
+    #[inline]
+    pub fn step(
+        &self,
+        start: &StepStart,
+        h: f64,
+        integrator: Integrator,
+        trials: QuickTrials,
+        watch_contact: bool,
+    ) -> Result<Stepped, StepFailure> {
+        let StepStart { t, y: y0, dy: dy0, .. } = *start;
+        if watch_contact {
+            // A force set since the last step may end the contact before the step begins.
+            let k0 = match start.kinematics {
+                Some(k) => Some(k),
+                None => self.kinematics(y0[0]).ok(),
+            };
+            if let Some(end) = k0.and_then(|k| self.contact_end(&k, y0[1], dy0[1])) {
+                return self.end_contact(start, integrator, (0.0, 0.0), end);
+            }
+        }
+        let mut motion = self.motion(start, watch_contact.then_some(Watch { on: t, over: None }));
+        let (mut integrator_end, mut trials) = (integrator, trials);
+        let advanced = integrator_end.advance_quick_first(
+            &mut trials,
+            &BS32,
+            &DP54,
+            &mut motion,
+            t,
+            h,
+            y0,
+            dy0,
+        );
+        if let Some(Watch {
+            on,
+            over: Some((over, end)),
+        }) = motion.watch
+        {
+            return self.end_contact(start, integrator, (on - t, over - t), end);
+        }
+        let (y, dy) = advanced.map_err(StepFailure::PastReach)?;
+        // The last evaluation is at the end of the step (the last stage of the accepted one).
+        let (kinematics, acceleration) = match motion.last {
+            Some((at, k, a, _)) if at == y => (k, a),
+            _ => {
+                let k = self.kinematics(y[0]).map_err(StepFailure::PastReach)?;
+                (k, self.acceleration_parts_at(&k, y[1]))
+            }
+        };
+        Ok(Stepped::Completed {
+            y,
+            dy,
+            kinematics,
+            motion: acceleration,
+            integrator: integrator_end,
+            trials,
+        })
+    }
+
+    /// The equation of motion from the step's start, watching the contact where `watch`
+    /// says so.
+    #[inline]
+    fn motion(&self, start: &StepStart, watch: Option<Watch>) -> Motion<'_> {
+        Motion {
+            leg: self,
+            force: start.force,
+            force_rate: start.force_rate,
+            t0: start.t,
+            last: None,
+            watch,
         }
     }
 
+    /// The state `tau` after the step's start, integrated anew from the start with the
+    /// integrator as the step found it, and what ends the contact there, if anything.
+    fn reach_inside(
+        &self,
+        start: &StepStart,
+        integrator: Integrator,
+        tau: f64,
+    ) -> Result<(Reached, Option<ContactEnd>), OutOfReach> {
+        let mut integrator = integrator;
+        let (y, dy) = if tau > 0.0 {
+            let mut motion = self.motion(start, None);
+            integrator.advance(&DP54, &mut motion, start.t, tau, start.y, start.dy)?
+        } else {
+            (start.y, start.dy)
+        };
+        let k = self.kinematics(y[0])?;
+        let reached = Reached {
+            tau,
+            y,
+            dy,
+            integrator,
+        };
+        Ok((reached, self.contact_end(&k, y[1], dy[1])))
+    }
+
+    /// The contact was on `bracket.0` and over (by `end`) `bracket.1` after the step's start:
+    /// bisection narrows the bracket to [`EVENT_TIME_RESOLUTION`], each trial integrated
+    /// from the step's start.
+    #[cold]
+    #[inline(never)]
+    fn end_contact(
+        &self,
+        start: &StepStart,
+        integrator: Integrator,
+        bracket: (f64, f64),
+        mut end: ContactEnd,
+    ) -> Result<Stepped, StepFailure> {
+        let (mut on, mut over) = bracket;
+        let mut reached = None;
+        while over - on > EVENT_TIME_RESOLUTION {
+            let mid = 0.5 * (on + over);
+            if !(mid > on && mid < over) {
+                break;
+            }
+            match self.reach_inside(start, integrator, mid) {
+                Ok((r, None)) => (on, reached) = (mid, Some(r)),
+                Ok((_, Some(e))) => (over, end) = (mid, e),
+                // Past the knee's reach counts as past the end of the contact.
+                Err(_) => over = mid,
+            }
+        }
+        let reached = match reached {
+            Some(r) => r,
+            None => self
+                .reach_inside(start, integrator, on)
+                .map(|r| r.0)
+                .map_err(StepFailure::OutsideBeforeContactEnd)?,
+        };
+        Ok(Stepped::ContactOver(reached, end))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ode::{Integrator, Rhs, DP54};
+
     #[test]
     fn start_position_gives_the_thesis_angles_and_length() {
-        let leg = thesis_leg(TorqueModel::Thesis);
+        let leg = Leg::thesis(TorqueModel::Thesis);
         let k = leg.kinematics(54f64.to_radians()).unwrap();
         let (foot, ankle) = Leg::joint_angles(&k);
         assert!(
@@ -437,7 +704,7 @@ pub(crate) mod tests {
 
     #[test]
     fn the_pose_is_the_geometry_of_the_path_the_constraint_and_the_knee_height() {
-        let leg = thesis_leg(TorqueModel::VirtualWork);
+        let leg = Leg::thesis(TorqueModel::VirtualWork);
         for deg in [35.0, 54.0, 70.0, 100.0] {
             let k = leg.kinematics(f64::to_radians(deg)).unwrap();
             let p = leg.pose(&k);
@@ -457,7 +724,7 @@ pub(crate) mod tests {
 
     #[test]
     fn path_derivatives_match_finite_differences() {
-        let leg = thesis_leg(TorqueModel::VirtualWork);
+        let leg = Leg::thesis(TorqueModel::VirtualWork);
         let t = 0.9;
         let h = 1e-6;
         let k = leg.kinematics(t).unwrap();
@@ -487,7 +754,7 @@ pub(crate) mod tests {
 
     #[test]
     fn virtual_work_conserves_energy_with_a_spring_muscle() {
-        let leg = thesis_leg(TorqueModel::VirtualWork);
+        let leg = Leg::thesis(TorqueModel::VirtualWork);
         let theta = 54f64.to_radians();
         let k0 = leg.kinematics(theta).unwrap();
         let l0 = leg.mt_length(&k0).0 - 0.005;
@@ -520,7 +787,7 @@ pub(crate) mod tests {
 
     #[test]
     fn take_off_velocities_are_the_rates_of_the_knee_and_mass_centre_heights() {
-        let leg = thesis_leg(TorqueModel::VirtualWork);
+        let leg = Leg::thesis(TorqueModel::VirtualWork);
         let s = &leg.segments;
         let mass = s.foot_mass + s.shank_mass + s.knee_mass;
         let com_height = |t: f64| {
@@ -536,7 +803,7 @@ pub(crate) mod tests {
 
     #[test]
     fn contact_ends_when_the_toes_would_pull_or_the_heel_touches() {
-        let leg = thesis_leg(TorqueModel::Thesis);
+        let leg = Leg::thesis(TorqueModel::Thesis);
         let k = leg.kinematics(54f64.to_radians()).unwrap();
         assert_eq!(
             leg.contact_end(&k, 0.0, 0.0),
@@ -555,7 +822,7 @@ pub(crate) mod tests {
 
     #[test]
     fn thesis_torque_is_the_moment_arm_times_the_shank_rotation() {
-        let leg = thesis_leg(TorqueModel::Thesis);
+        let leg = Leg::thesis(TorqueModel::Thesis);
         let k = leg.kinematics(54f64.to_radians()).unwrap();
         let q = leg.muscle_torque(&k, 1000.0);
         assert!((q - 2.0 * 1000.0 * Leg::moment_arm(&k) * -k.g1).abs() < 1e-9);

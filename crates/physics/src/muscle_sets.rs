@@ -125,21 +125,6 @@ pub fn find(name: &str) -> Result<&'static MuscleSet, String> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::fmu::musculotendon_unit::interface::start;
-
-    #[test]
-    fn the_default_set_is_the_fmus_start_values() {
-        let d = find(DEFAULT).unwrap();
-        assert_eq!(
-            (
-                d.max_isometric_force,
-                d.optimal_fiber_length,
-                d.tendon_slack_length
-            ),
-            (start::F_ISO, start::L_MOPT, start::L_T0)
-        );
-        assert_eq!(d.pennation_opt, 0.0);
-    }
 
     #[test]
     fn names_are_unique_and_an_unknown_name_is_refused_naming_it() {

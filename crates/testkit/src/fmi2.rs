@@ -1,16 +1,10 @@
-//! A small FMI 2.0 master on the C ABI of this library, for the hostile-caller tests.
+//! A small FMI 2.0 master on the C ABI of the FMU library, for the hostile-caller tests.
 //!
 //! It calls the `extern "C"` exports directly (the crate is also an rlib) with raw pointers,
 //! exactly as a C master would after dlopen: every argument crosses the same ABI. The logger
 //! callback records each message per instance, so a test can assert what the FMU said.
-#![allow(dead_code)]
-
-pub mod fuzz;
-pub mod state_checks;
-
-pub use state_checks::CoSimFmu;
-
-use dropjump_fmu::coupling::{self, Port, Wiring};
+use crate::state_checks::CoSimFmu;
+use dropjump_coupling::{self as coupling, Port};
 use dropjump_fmu::fmi2::ffi::*;
 use dropjump_fmu::fmu::{FootShank, MusculotendonUnit};
 use dropjump_fmu::layer::instance::Model;
@@ -534,7 +528,7 @@ impl Fmu {
     }
 }
 
-/// An instance as `dropjump_fmu::coupling` drives it; an error is the status, logged. (A
+/// An instance as `dropjump_coupling` drives it; an error is the status, logged. (A
 /// wrapper, so the trait's methods do not shadow `Fmu`'s own.)
 pub struct Driven<'a>(pub &'a mut Fmu);
 
@@ -581,7 +575,7 @@ impl Driven<'_> {
     }
 }
 
-/// The thesis' drop jump through `dropjump_fmu::coupling` (the Rust master's loop):
+/// The thesis' drop jump through `dropjump_coupling` (the Rust master's loop):
 /// `configure` sets the muscle's parameters in initialization mode, `each` sees both at
 /// every communication point. Every step must succeed.
 pub fn drop_jump(steps: usize, h: f64, configure: impl Fn(&Fmu), mut each: impl FnMut(&Fmu, &Fmu)) {
@@ -594,7 +588,7 @@ pub fn drop_jump(steps: usize, h: f64, configure: impl Fn(&Fmu), mut each: impl 
     let end = coupling::drop_jump(
         &mut Driven(leg),
         &mut Driven(mus),
-        &Wiring::of_these_models(),
+        &crate::wiring(),
         steps,
         h,
         |_| (0.0, 0.0),

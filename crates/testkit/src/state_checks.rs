@@ -1,9 +1,9 @@
 //! The FMU-state checks that are the same for both standards: `CoSimFmu` is what they need of
-//! a co-simulation instance (implemented by `common::Fmu` for FMI 2.0 and by `fmi3::Fmu3` for
+//! a co-simulation instance (implemented by `fmi2::Fmu` for FMI 2.0 and by `fmi3::Fmu3` for
 //! FMI 3.0), and each check runs for both models; tests/fmu_state.rs and tests/fmi3_state.rs
 //! call them with their type.
 
-use super::{Entry, Which, BOTH, ERROR, OK};
+use crate::{Entry, Which, BOTH, ERROR, OK};
 use std::ffi::c_void;
 use std::ptr::null_mut;
 
