@@ -174,19 +174,25 @@ fn heel_contact_is_refused_at_its_time_and_the_state_kept() {
     );
     assert_eq!(last_successful_time(&f), t);
     let log = f.log();
-    let message = log
-        .iter()
-        .find(|(s, _, m)| *s == DISCARD && m.contains("heel contact"))
-        .unwrap_or_else(|| panic!("{log:?}"))
-        .2
-        .clone();
-    // The message names the time, found inside the step.
-    let at: f64 = message
-        .split("heel contact at t = ")
-        .nth(1)
-        .and_then(|r| r.split(' ').next())
-        .and_then(|x| x.parse().ok())
-        .unwrap();
+    assert!(
+        log.iter()
+            .any(|(s, _, m)| *s == DISCARD && m.contains("heel contact")),
+        "{log:?}"
+    );
+    // The time of heel contact from the FMU's answers alone: a step from the saved state that
+    // ends before it is taken, one that ends after it is discarded.
+    let (mut taken, mut discarded) = (0.0, 1e-3);
+    while discarded - taken > 1e-11 {
+        let h = 0.5 * (taken + discarded);
+        assert_eq!(f.set_state(st), OK);
+        f.time = t;
+        match f.do_step(h) {
+            OK => taken = h,
+            DISCARD => discarded = h,
+            s => panic!("a step of {h} s from t = {t} s: {s} {:?}", f.log()),
+        }
+    }
+    let at = t + taken;
     assert!(t < at && at < t + 1e-3, "{at} inside the step from {t}");
     assert!(
         (at - HEEL_CONTACT_AT_2000_N).abs() < 1e-7,

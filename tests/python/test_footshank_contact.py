@@ -120,11 +120,32 @@ def test_heel_contact_is_discarded_at_the_reference_time(new_leg, measured):
     lift, heel_on, _ = reference_contact_end(2000.0, "thesis")
     assert heel_on is not None and lift is None
     leg = started(new_leg, 2000.0, "thesis")
-    before = run_to_refusal(leg, 1e-3)
+    saved = leg.get_state()
+    while True:
+        try:
+            leg.step(1e-3)
+        except FMICallException as refusal:
+            assert refusal.status == fmi2Discard, str(refusal)
+            break
+        saved = leg.get_state()
+    before = leg.time
     assert not leg.slave.getBooleanStatus(fmi2Terminated)
     assert leg.slave.getRealStatus(fmi2LastSuccessfulTime) == pytest.approx(before, abs=0)
-    message = next(m for s, _, m in leg.log() if s == "Discard" and "heel contact" in m)
-    at = float(message.split("heel contact at t = ")[1].split(" ")[0])
+    assert any(s == "Discard" and "heel contact" in m for s, _, m in leg.log())
+    # The time of heel contact from the FMU's answers alone: a step from the last good state
+    # that ends before it is taken, one that ends after it is discarded.
+    taken, discarded = 0.0, 1e-3
+    while discarded - taken > 1e-11:
+        h = 0.5 * (taken + discarded)
+        leg.set_state(saved)
+        try:
+            leg.step(h)
+            taken = h
+        except FMICallException as refusal:
+            assert refusal.status == fmi2Discard, str(refusal)
+            discarded = h
+    leg.set_state(saved)
+    at = before + taken
     measured(f"heel contact at F = 2000 N, thesis torque: t = {at:.10f} s (reference "
              f"{heel_on:.10f} s)")
     assert before < at < before + 1e-3
