@@ -100,6 +100,7 @@ impl Geometry {
     /// GRF) and `der_omega1`, cheaply: θ1 is inside the geometry, so θ2, the joint angles and
     /// r_MT are bounded; the rest enter a sum, which is finite only if each term is.
     /// `lifted`: with the take-off outputs.
+    #[inline(always)]
     fn outputs_finite(
         &self,
         leg: &Leg,

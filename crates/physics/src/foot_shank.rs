@@ -126,6 +126,7 @@ pub struct Acceleration {
 }
 
 impl Acceleration {
+    #[inline]
     pub fn at(&self, force: f64) -> f64 {
         self.free + self.per_force * force
     }
@@ -139,6 +140,7 @@ pub struct OutOfReach {
 
 impl Leg {
     /// θ2 = acos(−l1/l2 cos θ1), Eq. 21, and its derivatives.
+    #[inline(always)]
     pub fn kinematics(&self, theta1: f64) -> Result<Kinematics, OutOfReach> {
         let s = &self.segments;
         let ratio = s.foot_length / s.shank_length;
@@ -169,6 +171,7 @@ impl Leg {
     }
 
     /// The MT length of the Appendix's `l_MT` and its derivative dl_MT/dθ1.
+    #[inline]
     pub fn mt_length(&self, k: &Kinematics) -> (f64, f64) {
         let (s, p) = (&self.segments, &self.path);
         let (l1, l2) = (s.foot_length, s.shank_length);
@@ -190,6 +193,7 @@ impl Leg {
     /// the ankle along θ2 (Eq. 21 holds it above the toe), the muscle from the shank at
     /// `shank_fraction · l_2` above the ankle to the heel at `foot_factor · l_1` from the toe,
     /// `angle` below the toe–ankle line (the Appendix's `l_MT`).
+    #[inline]
     pub fn pose(&self, k: &Kinematics) -> Pose {
         let (s, p) = (&self.segments, &self.path);
         let (l1, l2) = (s.foot_length, s.shank_length);
@@ -208,6 +212,7 @@ impl Leg {
     }
 
     /// Foot angle (Eq. 19) and ankle angle (Eq. 20), in rad.
+    #[inline]
     pub fn joint_angles(k: &Kinematics) -> (f64, f64) {
         let foot = k.theta1 - SOLE_OFFSET;
         (foot, foot + std::f64::consts::FRAC_PI_2 - k.theta2)
@@ -215,12 +220,14 @@ impl Leg {
 
     /// Soleus moment arm r_MT [m], Eq. 23 with the Appendix's fit
     /// `−func = 0.0413893 − 0.000236548 θ − 5.55314e-6 θ²`, θ the ankle angle in degrees.
+    #[inline]
     pub fn moment_arm(k: &Kinematics) -> f64 {
         let ankle = Self::joint_angles(k).1.to_degrees();
         0.0413893 - 0.000236548 * ankle - 5.55314e-6 * ankle * ankle
     }
 
     /// Generalized force of the muscle on θ1 for a force F in each leg's soleus.
+    #[inline]
     pub fn muscle_torque(&self, k: &Kinematics, force: f64) -> f64 {
         match self.torque_model {
             TorqueModel::Thesis => -self.legs * force * Self::moment_arm(k) * k.g1,
@@ -229,6 +236,7 @@ impl Leg {
     }
 
     /// (mass, p′, p″) of every translating coordinate: shank centre x and y, knee y.
+    #[inline(always)]
     fn coordinates(&self, k: &Kinematics) -> [(f64, f64, f64); 3] {
         let s = &self.segments;
         let (s1, c1, s2, c2) = (k.s1, k.c1, k.s2, k.c2);
@@ -251,6 +259,7 @@ impl Leg {
 
     /// The generalized inertia M(θ1) and the velocity coefficient C(θ1) of Eq. 22, from
     /// the coordinates of [`Leg::coordinates`].
+    #[inline(always)]
     fn inertia(&self, k: &Kinematics, c: &[(f64, f64, f64); 3]) -> (f64, f64) {
         let s = &self.segments;
         let foot = s.foot_inertia + s.foot_mass * s.foot_com * s.foot_com;
@@ -264,17 +273,19 @@ impl Leg {
     }
 
     /// θ̈1 for θ1, θ̇1 and a muscle force F [N] per leg.
+    #[inline]
     pub fn acceleration(&self, theta1: f64, omega: f64, force: f64) -> Result<f64, OutOfReach> {
         Ok(self.acceleration_parts(theta1, omega)?.at(force))
     }
 
     /// The equation of motion at θ1, θ̇1, which is affine in the muscle force.
+    #[inline]
     pub fn acceleration_parts(&self, theta1: f64, omega: f64) -> Result<Acceleration, OutOfReach> {
         Ok(self.acceleration_parts_at(&self.kinematics(theta1)?, omega))
     }
 
     /// [`Leg::acceleration_parts`] for kinematics already at hand.
-    #[inline]
+    #[inline(always)]
     pub fn acceleration_parts_at(&self, k: &Kinematics, omega: f64) -> Acceleration {
         let s = &self.segments;
         let c = self.coordinates(k);
@@ -296,6 +307,7 @@ impl Leg {
     /// [`Leg::energy`] at known kinematics: T = ½ M(θ1) θ̇1² of Eq. 22's Lagrangian, and
     /// V = g Σ m y over the feet, shanks and knee mass of Table 3 (both legs already in each
     /// mass, so no factor n_legs), heights above the ground the toe stands on.
+    #[inline]
     pub fn energy_at(&self, k: &Kinematics, omega: f64) -> (f64, f64) {
         self.energy_of(k, &self.coordinates(k), omega)
     }
@@ -317,6 +329,7 @@ impl Leg {
         )
     }
 
+    #[inline]
     fn energy_of(&self, k: &Kinematics, c: &[(f64, f64, f64); 3], omega: f64) -> (f64, f64) {
         let s = &self.segments;
         let (inertia, _) = self.inertia(k, c);
@@ -329,6 +342,7 @@ impl Leg {
 
     /// Vertical velocities [m/s] of the knee mass and of the centre of mass of all segments
     /// at θ̇1 = `omega`, upward positive.
+    #[inline]
     pub fn vertical_velocities(&self, k: &Kinematics, omega: f64) -> (f64, f64) {
         let s = &self.segments;
         let c = self.coordinates(k);
@@ -340,6 +354,7 @@ impl Leg {
 
     /// What ends the contact phase at this state (θ̈1 = `alpha`), if anything: the toes would
     /// have to pull on the ground (GRF ≤ 0), or the heel is on it (footAngle ≤ 0, Eq. 19).
+    #[inline]
     pub fn contact_end(&self, k: &Kinematics, omega: f64, alpha: f64) -> Option<ContactEnd> {
         if !(self.ground_reaction_at(k, omega, alpha) > 0.0) {
             Some(ContactEnd::LiftOff)
@@ -373,11 +388,13 @@ impl Leg {
     }
 
     /// Knee height above the ground [m].
+    #[inline]
     pub fn knee_height(&self, k: &Kinematics) -> f64 {
         self.segments.foot_length * k.s1 + self.segments.shank_length * k.s2
     }
 
     /// dy_knee/dθ1, to turn a vertical knee velocity into θ̇1.
+    #[inline]
     pub fn knee_rate(&self, k: &Kinematics) -> f64 {
         self.coordinates(k)[2].1
     }
@@ -388,10 +405,12 @@ impl Leg {
     }
 
     /// [`Leg::ground_reaction`] at known kinematics.
+    #[inline]
     pub fn ground_reaction_at(&self, k: &Kinematics, omega: f64, alpha: f64) -> f64 {
         self.ground_reaction_of(k, &self.coordinates(k), omega, alpha)
     }
 
+    #[inline]
     fn ground_reaction_of(
         &self,
         k: &Kinematics,
