@@ -5,6 +5,10 @@
 //! the hostile suites (`cases`), the FMU-state checks both standards share
 //! (`state_checks`), the fuzz target (`fuzz`) and the benchmarked workloads (`workloads`).
 //! It may depend on the FMU library, the physics and the coupling crates, nothing else.
+
+// The masters hand FMU states and instances to the C ABI as a C master would, stale and
+// foreign ones included: the FMU library, not the caller, decides what it dereferences.
+#![allow(clippy::not_unsafe_ptr_arg_deref)]
 pub mod cases;
 mod fmi2;
 pub mod fmi3;
