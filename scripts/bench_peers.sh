@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The MT unit beside OpenSim, MuJoCo and scipy on the same two prescribed-length tasks, in one
-# run (issue 14): makes its own pinned venv (target/peers-venv, from
+# run: makes its own pinned venv (target/peers-venv, from
 # benches/peers/requirements.txt), builds the Rust task runner and the MuJoCo C loop, makes
 # out/dropjump.csv if missing, runs every contender and writes benches/peers/results.csv,
 # results.md and speed_accuracy.png. About 4 min on the project's shared 2-core machine

@@ -1,4 +1,4 @@
-//! The energy test of the whole coupled drop jump with `virtualWork`: E_kin + E_pot
+//! The energy test of the whole coupled drop jump with `virtualWork`: E_kin + E_pot
 //! of the leg plus n_legs · (E_T + E_SE + E_PE − W_CE) of the muscle stays within 0.5 % of
 //! the peak E_kin at h = 1e-4 s and its drift halves when h halves.
 //!

@@ -166,7 +166,7 @@ fn mt_unit_just_above_its_shortest_length() {
         assert_eq!(s, OK, "min + {above}: {:?}", f.log());
         assert_mt_physical(&f, &format!("start at min + {above} m"));
     }
-    // Just below, and far below: slack, and no error (issue 10): the SE at its floor force.
+    // Just below, and far below: slack, and no error: the SE at its floor force.
     for l in [min * (1.0 - 1e-12), min - 1e-3, 0.23] {
         let (mut f, s) = mtu_at(l, 1.0);
         assert_eq!(s, OK, "l_MT = {l}: {:?}", f.log());
@@ -196,9 +196,8 @@ fn mt_unit_starts_within_micrometres_of_its_shortest_length() {
     }
 }
 
-/// Below an activation of about 2e-3 the CE could not hold the SE's floor force 1e-3 F_iso
-/// anywhere, and such a start was refused. The activation in use is now floored at a_min =
-/// 0.01 (issue 10): a start at 1e-6 starts at 0.01, isometric, with one warning at the first
+/// Below an activation of about 2e-3 the CE cannot hold the SE's floor force 1e-3 F_iso
+/// anywhere, so the activation in use is floored at a_min = 0.01: a start at 1e-6 starts at 0.01, isometric, with one warning at the first
 /// step naming the value.
 #[test]
 fn mt_unit_starts_at_an_activation_of_1e_minus_6_at_the_floor() {

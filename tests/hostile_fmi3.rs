@@ -1653,8 +1653,8 @@ fn ended() {
 
 // --- the driver ----------------------------------------------------------------------------------
 
-/// Cases that fail for a reason reported and not yet fixed in src/ (findings against FMI 3.0.2
-/// and the brief of issue 13; see the report of branch hostile3).
+/// Cases that fail for a reason reported and not yet fixed in src/ (findings against the
+/// standard); empty: every case passes.
 const KNOWN_FAILURES: &[(&str, &str)] = &[];
 
 fn main() {

@@ -695,8 +695,8 @@ fn cross(w: Which, dir: &str, phase: &str, through_bytes: bool) {
 
 // --- the driver ----------------------------------------------------------------------------------
 
-/// Cases that fail for a reason reported and not yet fixed in src/ (findings against FMI 2.0
-/// section 3.2.3 and the brief of issue 13; see the report of branch hostile3).
+/// Cases that fail for a reason reported and not yet fixed in src/ (findings against the
+/// standard); empty: every case passes.
 const KNOWN_FAILURES: &[(&str, &str)] = &[];
 
 fn main() {

@@ -1,7 +1,7 @@
-//! Model exchange: what a master integrates is the master's. Found by an independent review:
-//! an input set after initialization never moves the states, an FMU state holding what the
-//! FMU accepted is restorable, FMI 3.0's last event time goes with an FMU state, and in
-//! initialization mode the states read are the start the outputs show.
+//! Model exchange: what a master integrates is the master's: an input set after
+//! initialization never moves the states, an FMU state holding what the FMU accepted is
+//! restorable, FMI 3.0's last event time goes with an FMU state, and in initialization mode
+//! the states read are the start the outputs show.
 
 use dropjump_fmu::fmi2::ffi::*;
 use dropjump_fmu::fmi3::ffi::*;

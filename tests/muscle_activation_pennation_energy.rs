@@ -1,4 +1,4 @@
-//! Issue 10's additions to the MusculotendonUnit, through the C ABI, each against a closed
+//! What the MusculotendonUnit adds to the thesis' model, through the C ABI, each against a closed
 //! form or a law of physics: activation dynamics (Zajac 1989), constant-thickness pennation,
 //! the work done on the unit and by its CE against the energy it stores, and slack and zero
 //! activation as ordinary use.
@@ -508,8 +508,8 @@ fn a_start_at_zero_activation_or_slack_is_accepted() {
 #[test]
 fn a_slack_pennated_start_keeps_the_fibre_below_90_degrees_and_steps() {
     // Slack, the constant-thickness fibre turns towards 90° (λ_M → sin φ_opt); the start's
-    // force balance has its root within 1e-9 of that point, which a clamped Newton step
-    // used to land on exactly: an OK start whose every step was then discarded.
+    // force balance has its root within 1e-9 of that point, where a clamped Newton step
+    // could land exactly: an OK start whose every step would then be discarded.
     for (phi, l) in [(60.0f64, 0.12), (60.0, 0.21), (45.0, 0.12), (25.0, 0.20)] {
         let mut f = muscle_in_init(|f| {
             assert_eq!(set(f, "pennation_opt", phi.to_radians()), OK);

@@ -1,5 +1,6 @@
-//! Call sequences an independent review of the FMI layer and the models found mishandled;
-//! each test fails on the code before its fix.
+//! Unusual but legal call sequences through the C ABI: a state taken while parameters are
+//! being set, an input derivative before the first length, an overflowing output derivative,
+//! a stale FMU-state handle, a logger that calls state functions from within a state call.
 
 
 use dropjump_testkit::*;

@@ -145,7 +145,7 @@ def short(ratio, target):
 
 
 def targets(rows):
-    """The issue's three targets, each per task: (text, met)."""
+    """The three speed targets, each per task: (text, met)."""
     lines = []
     for t in tasks.TASKS:
         ours = row_of(rows, t, *BASELINE)

@@ -1,4 +1,4 @@
-//! The studies of issue 11's Speed section, in-process through the same master, FMUs and
+//! The studies' speed targets, in-process through the same master, FMUs and
 //! thread pools as the `dropjump-fmu` commands: the physical drop jump to lift-off at
 //! h = 1e-4 s (target ≤ 2 ms), the sensitivity study of every parameter in both directions on
 //! 2 threads (≤ 0.5 s on 2 cores), and an optimization of ≤ 2000 evaluations (≤ 5 s).

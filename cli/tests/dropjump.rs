@@ -174,8 +174,7 @@ fn ten_times_coarser_communication_step_stays_within_a_tenth_of_a_degree() {
 #[test]
 fn a_step_an_fmu_refuses_ends_the_run_with_its_reason_and_keeps_the_record() {
     // A muscle of 100 N cannot stop the fall: the foot reaches the ground at 0.1175 s and the
-    // leg discards the step past the reach of its knee constraint. (The muscle no longer
-    // refuses slack lengths, issue 10, so virtualWork's throw no longer stops the run.)
+    // leg discards the step past the reach of its knee constraint.
     let (out, rows) = run_raw("weak-muscle", &["--set", "muscle.F_iso=100"]);
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(!out.status.success(), "the run must fail: {stderr}");
@@ -740,7 +739,7 @@ fn the_physical_scenario_lands_inside_every_published_range() {
     );
     let s = summary_fields(&dir);
     let get = |n: &str| summary_number(&s, n);
-    // Issue 11's ranges: contact 0.15–0.35 s, 1.5–6 kN per leg, tendon strain ≤ 8 %,
+    // The published ranges (docs/study.md): contact 0.15–0.35 s, 1.5–6 kN per leg, tendon strain ≤ 8 %,
     // the heel never on the ground.
     let contact = get("contact_time_s").expect("the leg lifts off");
     assert!((0.15..=0.35).contains(&contact), "contact time {contact} s");

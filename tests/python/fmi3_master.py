@@ -3,10 +3,6 @@
 FMI 3.0 has no fmi2SetRealInputDerivatives: the first derivative of an input x is the input
 variable der(x) (value reference from the model description), set with fmi3SetFloat64, so the
 drop jump is coupling.gauss_seidel with Fmi3Calls in place of FMI 2.0's calls.
-
-requires_fmi3_abi skips a test, with the reason, while the packaged library does not export
-fmi3InstantiateCoSimulation (the FMI 3.0 C ABI of issue 13 is still being written); once it
-does, the tests run.
 """
 
 import ctypes
@@ -37,28 +33,6 @@ def _record(_environment, status, category, message):
 
 
 _instance_numbers = itertools.count(1)
-
-
-def fmi3_abi_missing(path=FMU3_PATH):
-    """Why the FMI 3.0 functions cannot be called, or None: the library in the FMI 3.0 FMU does
-    not export fmi3InstantiateCoSimulation. None too if the FMU is not built (the tests then
-    fail, saying how to build it)."""
-    if not path.is_file():
-        return None
-    member = f"binaries/x86_64-linux/{path.stem}.so"
-    with zipfile.ZipFile(path) as z, tempfile.TemporaryDirectory() as d:
-        if member not in z.namelist():
-            return f"{path} has no {member}"
-        library = ctypes.CDLL(z.extract(member, d))
-        exported = hasattr(library, "fmi3InstantiateCoSimulation")
-    if exported:
-        return None
-    return (f"{path.name}'s library does not export fmi3InstantiateCoSimulation yet (the FMI 3.0 "
-            "C ABI of issue 13); these tests run once it does")
-
-
-_MISSING = fmi3_abi_missing()
-requires_fmi3_abi = pytest.mark.skipif(_MISSING is not None, reason=_MISSING or "")
 
 
 class Instance3:

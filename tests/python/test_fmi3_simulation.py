@@ -1,9 +1,6 @@
 """The FMI 3.0 FMUs simulated: alone against their FMI 2.0 twins (co-simulation), alone in
 Model Exchange (fmpy's CVODE) against their own co-simulation, and the drop jump through two
 fmpy FMU3Slave instances against the thesis' Figure 18 and the FMI 2.0 run.
-
-Every test here calls the fmi3 functions of the library: requires_fmi3_abi skips them, saying
-why, while the library does not export fmi3InstantiateCoSimulation.
 """
 
 import numpy as np
@@ -11,12 +8,10 @@ import pytest
 from fmpy import simulate_fmu
 
 from conftest import FMU3_PATH, FMU_PATH, FOOT_SHANK3_PATH, FOOT_SHANK_PATH
-from fmi3_master import Leg3, MTU3, drop_jump as drop_jump3, requires_fmi3_abi
+from fmi3_master import Leg3, MTU3, drop_jump as drop_jump3
 from leg_master import Leg, drop_jump
 from master import MTU
 from test_dropjump_fmpy import THESIS_POSES, TOLERANCE_DEG, poses
-
-pytestmark = requires_fmi3_abi
 
 DURATION = 0.22
 STEP = 1e-4

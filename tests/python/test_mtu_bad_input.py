@@ -49,7 +49,7 @@ def test_unphysical_length_is_refused(running, l_MT):
 
 
 def test_a_slack_length_and_zero_activation_are_ordinary_use(running):
-    # Shorter than l_T0 + l_Mopt (λ_SE0 + λ_CEmin) = 0.2500 m the unit is slack (issue 10).
+    # Shorter than l_T0 + l_Mopt (λ_SE0 + λ_CEmin) = 0.2500 m the unit is slack.
     running.set(l_MT=0.2, activation=0.0)
     running.step(STEP)
     after = running.get_all(OUTPUTS)

@@ -41,7 +41,7 @@ pub const PHYSICAL_EXCITATION: &str = "0:0.3,0.12:0.3,0.125:1";
 /// then is outside the ranges anyway (the optimizer's slowest runs end here).
 pub const PHYSICAL_DURATION: f64 = 0.5;
 
-/// The published ranges a physical drop jump lands in (issue 11; docs/study.md).
+/// The published ranges a physical drop jump lands in (docs/study.md).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Ranges {
     /// Contact time [s].
