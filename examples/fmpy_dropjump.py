@@ -33,7 +33,7 @@ for k in range(n):
     l_next, v_next = leg_get("l_MT"), leg_get("v_MT")
     muscle_set("l_MT", l_MT, (l_next - l_MT) / h)  # over this step: from l_MT to the leg's new one
     muscle.doStep(k * h, h)
-    muscle_set("l_MT", l_next, v_next)
+    muscle_set("l_MT", l_next, v_next)           # the new point; dF/dt follows from its v_MT
     leg_set("F_MT", muscle_get("F_MT"), dF_dt())
     l_MT = l_next
     rows.append(((k + 1) * h, leg_get("footAngle"), leg_get("ankleAngle"), muscle_get("F_MT")))
