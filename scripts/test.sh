@@ -12,5 +12,6 @@ cargo run --release -q -- package
 # and the replay of the fuzz corpus.
 cargo test --release
 .venv/bin/python -m pytest tests/python -q
+python3 scripts/doc_commands.py
 cargo run --release -q --example fuzz_calls -- --seconds "${FUZZ_SECONDS:-60}"
 bash scripts/memcheck.sh "${MEMCHECK_CYCLES:-10000}" "${MEMCHECK_STEPS:-1000000}"
