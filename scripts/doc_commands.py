@@ -7,7 +7,9 @@ sh, bash, shell or console; each of its lines is one command (a trailing backsla
 there must contain the line that runs it; a command in TOO_LONG is not run by CI, for the reason
 given. Every other command runs here, from the repository root under bash, one after the other,
 and must exit 0, or the status a trailing `# expect exit N` names, within TIMEOUT_S. A python
-block whose first line is `# <path>` must be an excerpt of that file (a `...` line skips lines).
+block whose first line is `# <path>` must be an excerpt of that file (a `...` line skips lines);
+every other python block runs as a script under .venv/bin/python, unless PYTHON_NOT_RUN names
+its first line with the reason.
 
     python3 scripts/doc_commands.py          # from scripts/test.sh, after pytest
 
@@ -49,6 +51,10 @@ TOO_LONG = {
     ".venv/bin/python benches/dask_sensitivity.py": "430 drop jumps timed on 1 and 2 workers: "
                                                     "about 25 s of a quiet machine",
     "FUZZ_SECONDS=600 bash scripts/test.sh": "every test with 10 min of fuzzing",
+}
+
+PYTHON_NOT_RUN = {
+    "from OMSimulator import SSP": "OMSimulator does not install on this machine",
 }
 
 EXPECT = re.compile(r"#\s*expect exit (\d+)\s*$")
@@ -112,6 +118,10 @@ def check_excerpt(where, lines):
     return None
 
 
+def label(command):
+    return "python block" if "\n" in command else command
+
+
 def main():
     failures, to_run, seen, composed = [], [], set(), []
     for path in DOCS:
@@ -124,6 +134,12 @@ def main():
                     failures.append(problem)
                 else:
                     print(f"excerpt   {where}: {lines[0][2:]}")
+            elif info == "python" and lines:
+                if lines[0].strip() in PYTHON_NOT_RUN:
+                    print(f"not run   {where}: python block ({PYTHON_NOT_RUN[lines[0].strip()]})")
+                else:
+                    to_run.append((where, ".venv/bin/python - <<'DOC_PYTHON'\n"
+                                   + "\n".join(lines) + "\nDOC_PYTHON"))
             if info not in SHELL:
                 continue
             for number, command in commands(first, lines):
@@ -143,7 +159,7 @@ def main():
                     print(f"too long  {where}: {key}  ({TOO_LONG[key]})")
                 else:
                     to_run.append((where, command))
-    ran = {normalized(command) for _, command in to_run}
+    ran = {normalized(command) for _, command in to_run if "\n" not in command}
     test_sh = {normalized(line) for _, line in commands(1, (REPO / "scripts/test.sh")
                                                             .read_text(encoding="utf-8").splitlines())}
     for where, key in composed:
@@ -173,9 +189,9 @@ def main():
         if status != expected:
             tail = "\n    ".join((run.stdout + run.stderr).strip().splitlines()[-15:])
             failures.append(f"{where}: {command!r} exited {status}, not {expected}:\n    {tail}")
-            print(f"FAILED    {where}: {command} ({seconds:.1f} s)")
+            print(f"FAILED    {where}: {label(command)} ({seconds:.1f} s)")
         else:
-            print(f"ran       {where}: {command} ({seconds:.1f} s)")
+            print(f"ran       {where}: {label(command)} ({seconds:.1f} s)")
     print(f"doc_commands: ran {len(to_run)} commands in {time.monotonic() - started:.0f} s")
     for failure in failures:
         print(f"doc_commands: {failure}", file=sys.stderr)
