@@ -48,8 +48,9 @@ TOO_LONG = {
     "bash scripts/bench.sh": "the criterion benchmarks: minutes, and timings need a quiet machine",
     "bash scripts/bench_peers.sh": "OpenSim, MuJoCo and scipy in their own venv: about 3 min, "
                                    "more with the installs",
-    ".venv/bin/python benches/dask_sensitivity.py": "430 drop jumps timed on 1 and 2 workers: "
-                                                    "about 25 s of a quiet machine",
+    ".venv/bin/python benches/dask_sensitivity.py": "a timing (430 drop jumps on 1 and 2 workers, "
+                                                    "about 25 s) that needs a quiet machine; "
+                                                    "test_dask_study.py checks the study",
     "FUZZ_SECONDS=600 bash scripts/test.sh": "every test with 10 min of fuzzing",
 }
 
