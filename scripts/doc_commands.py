@@ -5,11 +5,12 @@ The docs are README.md, docs/*.md and benches/README.md. A shell block is a fenc
 sh, bash, shell or console; each of its lines is one command (a trailing backslash continues it,
 `#` starts a comment). A command in ELSEWHERE is run by another step of CI, and the file named
 there must contain the line that runs it; a command in TOO_LONG is not run by CI, for the reason
-given. Every other command runs here, from the repository root under bash, one after the other,
+given; a script in COMPOSED is not a step of CI, but each command in it is. Every other
+command runs here, from the repository root under bash, one after the other,
 and must exit 0, or the status a trailing `# expect exit N` names, within TIMEOUT_S. A python
 block whose first line is `# <path>` must be an excerpt of that file (a `...` line skips lines);
 every other python block runs as a script under .venv/bin/python, unless PYTHON_NOT_RUN names
-its first line with the reason.
+its first line with the reason. Every relative link must lead to a file.
 
     python3 scripts/doc_commands.py          # from scripts/test.sh, after pytest
 
@@ -126,6 +127,9 @@ def label(command):
 def main():
     failures, to_run, seen, composed = [], [], set(), []
     for path in DOCS:
+        for target in re.findall(r"\]\(([^)#:\s]+)[^)]*\)", path.read_text(encoding="utf-8")):
+            if not (path.parent / target).exists():
+                failures.append(f"{path.relative_to(REPO)}: the link {target} leads nowhere")
         for first, info, lines in blocks(path):
             where = f"{path.relative_to(REPO)}:{first}"
             if info == "python" and lines and re.match(r"^# \S+\.py$", lines[0]) \
