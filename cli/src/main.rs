@@ -266,11 +266,29 @@ fn sensitivity(jump: Jump, fraction: f64, metric: &str, jobs: Option<u16>) -> Re
     }
     let swings = sensitivity::swings(&cases, &outcomes, metric)?;
     let png = jump.out.join("tornado.png");
+    let label = app::summary::label(metric);
     let title = format!(
-        "Sensitivity of {metric} to ±{:.0} % of each parameter",
+        "Sensitivity of the {label} to ±{:.0} % of each parameter",
         fraction * 100.0
     );
-    let drawn = app::plot::tornado(&png, &title, &format!("change of {metric}"), &swings)?;
+    let note = if swings.stopped.is_empty() {
+        String::new()
+    } else {
+        format!(
+            "left out, stopped before the end (sensitivity.csv says why): {}",
+            swings.stopped.join(", ")
+        )
+    };
+    let drawn = app::plot::tornado(
+        &png,
+        &title,
+        &format!("change of the {label}"),
+        &note,
+        &swings.rows,
+    )?;
+    if !swings.stopped.is_empty() {
+        say!("the tornado chart leaves out {} runs that stopped early: {}", swings.stopped.len(), swings.stopped.join(", "));
+    }
     // The data behind the chart, beside it, in the order drawn (top first).
     let mut data = format!("parameter,change_at_minus,change_at_plus\n");
     for (name, minus, plus) in &drawn {

@@ -459,6 +459,66 @@ fn sensitivity_rows_are_what_dropjump_set_gives_and_the_tornado_is_their_swings(
 }
 
 #[test]
+fn a_physical_study_says_why_a_run_stopped_and_its_tornado_leaves_the_run_out() {
+    // With contact events the leg refuses a step in which the heel touches the ground; a
+    // tendon 10 % longer lets the foot down that far (docs/study.md).
+    let (dir, fmus) = packaged("sensitivity-physical");
+    let done = command(
+        "sensitivity",
+        &fmus,
+        &dir,
+        &["--scenario", "physical", "--metric", "peak_F_MT_N"],
+    );
+    let stdout = String::from_utf8_lossy(&done.stdout);
+    assert!(done.status.success(), "{}", String::from_utf8_lossy(&done.stderr));
+    let csv = std::fs::read_to_string(dir.join("sensitivity.csv")).unwrap();
+    let mut lines = csv.lines();
+    let header = csv_cells(lines.next().unwrap());
+    let rows: Vec<Vec<String>> = lines.map(csv_cells).collect();
+    let col = |name: &str| header.iter().position(|h| h == name).unwrap();
+    let stopped: Vec<&Vec<String>> = rows.iter().filter(|r| !r[col("stopped")].is_empty()).collect();
+    assert!(!stopped.is_empty(), "some physical runs stop early");
+    for row in &stopped {
+        let why = &row[col("stopped")];
+        // The FMU's own reason, not only a status number.
+        assert!(
+            why.contains("heel contact at t = ") || why.contains("knee constraint"),
+            "{}: {why}",
+            row[0]
+        );
+        assert!(!why.contains("status 2"), "{why}");
+    }
+    let tendon = rows
+        .iter()
+        .find(|r| r[0] == "muscle.l_T0" && r[1].parse::<f64>().unwrap() > 0.22)
+        .unwrap();
+    assert!(tendon[col("stopped")].contains("heel contact"), "{tendon:?}");
+    // The tornado leaves each stopped run out (NaN) and says so.
+    let tornado = std::fs::read_to_string(dir.join("tornado.csv")).unwrap();
+    for row in &stopped {
+        let bar = tornado
+            .lines()
+            .map(csv_cells)
+            .find(|b| b[0] == row[0])
+            .unwrap();
+        let below = row[1].parse::<f64>().unwrap()
+            < rows.iter().filter(|r| r[0] == row[0]).map(|r| r[1].parse::<f64>().unwrap()).fold(f64::NEG_INFINITY, f64::max);
+        let drawn = if below { &bar[1] } else { &bar[2] };
+        assert_eq!(drawn, "NaN", "{}: {bar:?}", row[0]);
+    }
+    assert!(stdout.contains("leaves out"), "{stdout}");
+    // The elastic share is left empty below 1 J of positive work, and given above it.
+    for row in &rows {
+        let work: f64 = match row[col("positive_work_J")].parse() {
+            Ok(w) => w,
+            Err(_) => continue,
+        };
+        let share = &row[col("elastic_share")];
+        assert_eq!(share.is_empty(), work < 1.0, "{}: {work} J, share {share:?}", row[0]);
+    }
+}
+
+#[test]
 fn a_study_records_a_run_that_stops_in_its_row_and_goes_on() {
     // A muscle of 100 N cannot stop the fall: the leg refuses the step past the reach of its
     // knee at about 0.12 s, in (nearly) every run.

@@ -155,7 +155,17 @@ impl Slave {
             if status != raw::fmi2Status_fmi2Discard {
                 self.terminable.set(false);
             }
-            Err(format!("{}: {what} returned status {status}", self.name))
+            let name = match status {
+                raw::fmi2Status_fmi2Discard => "fmi2Discard",
+                raw::fmi2Status_fmi2Error => "fmi2Error",
+                raw::fmi2Status_fmi2Fatal => "fmi2Fatal",
+                raw::fmi2Status_fmi2Pending => "fmi2Pending",
+                _ => "an unknown status",
+            };
+            Err(match take_problem() {
+                Some(why) => format!("{}: {what} returned {name}: {why}", self.name),
+                None => format!("{}: {what} returned {name}", self.name),
+            })
         }
     }
 
@@ -336,9 +346,25 @@ impl log::Log for FmuMessages {
             log::Level::Trace => "discard",
             _ => "ok",
         };
-        eprintln!("{who} [{status}] {}", record.args());
+        let message = record.args().to_string();
+        eprintln!("{who} [{status}] {message}");
+        if status != "ok" {
+            PROBLEM.with(|p| *p.borrow_mut() = Some(message));
+        }
     }
     fn flush(&self) {}
+}
+
+thread_local! {
+    /// The last warning, discard or error an FMU logged on this thread: the FMU says why it
+    /// refuses a call while the call runs, on the caller's thread, so the master's error for
+    /// that call takes it as its reason (heel contact at t, the knee constraint, …).
+    static PROBLEM: std::cell::RefCell<Option<String>> = const { std::cell::RefCell::new(None) };
+}
+
+/// The message an FMU logged on this thread for the call that just failed, if any.
+pub fn take_problem() -> Option<String> {
+    PROBLEM.with(|p| p.borrow_mut().take())
 }
 
 /// Sends the FMUs' log messages to stderr, for the rest of the process.

@@ -167,12 +167,13 @@ pub fn csv(cases: &[Case], outcomes: &[Outcome]) -> String {
 }
 
 /// The change of `field` from the baseline at −fraction and at +fraction, per parameter;
-/// NaN where a run failed or the field is empty.
+/// NaN where a run failed, stopped before its end (its field would be of a shorter run) or
+/// the field is empty. Also the runs left out for stopping, as "parameter −" or "+".
 pub fn swings(
     cases: &[Case],
     outcomes: &[Outcome],
     field: &str,
-) -> Result<Vec<(String, f64, f64)>, String> {
+) -> Result<Swings, String> {
     let k = FIELDS
         .iter()
         .position(|f| *f == field && *f != "stopped")
@@ -180,19 +181,37 @@ pub fn swings(
     let value = |o: &Outcome| -> f64 {
         o.as_ref()
             .ok()
+            .filter(|s| s.stopped.is_none())
             .and_then(|s| s.cells()[k].parse().ok())
             .unwrap_or(f64::NAN)
     };
     let base = value(&outcomes[0]);
-    let mut rows: Vec<(String, f64, f64)> = Vec::new();
+    let mut swings = Swings::default();
     for (case, outcome) in cases.iter().zip(outcomes).skip(1) {
         let delta = value(outcome) - base;
-        match rows.last_mut() {
-            Some(last) if last.0 == case.parameter => last.2 = delta,
-            _ => rows.push((case.parameter.clone(), delta, f64::NAN)),
+        let sign = match swings.rows.last_mut() {
+            Some(last) if last.0 == case.parameter => {
+                last.2 = delta;
+                "+"
+            }
+            _ => {
+                swings.rows.push((case.parameter.clone(), delta, f64::NAN));
+                "−"
+            }
+        };
+        if matches!(outcome, Ok(s) if s.stopped.is_some()) {
+            swings.stopped.push(format!("{} {sign}", case.parameter));
         }
     }
-    Ok(rows)
+    Ok(swings)
+}
+
+/// [`swings`]: (parameter, change at −, change at +) per parameter, and the runs left out
+/// because they stopped early.
+#[derive(Debug, Default)]
+pub struct Swings {
+    pub rows: Vec<(String, f64, f64)>,
+    pub stopped: Vec<String>,
 }
 
 #[cfg(test)]

@@ -39,10 +39,35 @@ pub struct Summary {
     pub positive_work_j: f64,
     /// The share of that positive work its elastic elements returned: over the intervals in
     /// which the unit does positive work, the decrease of E_T + E_SE + E_PE divided by the
-    /// work done there; `None` without positive work.
+    /// work done there; `None` below [`MIN_POSITIVE_WORK_J`] of positive work. Above 1 where
+    /// the CE is stretched while the unit shortens: the elastic energy then goes into the
+    /// leg and into the CE (negative CE work), so the elastic elements return more than the
+    /// leg receives.
     pub elastic_share: Option<f64>,
     /// Why the run ended early, if it did.
     pub stopped: Option<String>,
+}
+
+/// Below this positive work [J] the elastic share is a ratio of two small numbers (a run
+/// whose unit barely pushes: 0.4 mJ gives 19) and is left empty: 1 J is 2–4 % of the drop
+/// jumps' positive work (28 J in the thesis scenario, 45 J in the physical one).
+pub const MIN_POSITIVE_WORK_J: f64 = 1.0;
+
+/// A field's name for a chart's axis: what it is and its unit.
+pub fn label(field: &str) -> &str {
+    match field {
+        "contact_time_s" => "contact time [s]",
+        "rebound_height_m" => "rebound height [m]",
+        "peak_F_MT_N" => "peak F_MT [N]",
+        "peak_tendon_strain" => "peak tendon strain [1]",
+        "lowest_foot_deg" => "lowest foot angle [°]",
+        "lowest_ankle_deg" => "ankle angle at the lowest point [°]",
+        "final_foot_deg" => "final foot angle [°]",
+        "final_ankle_deg" => "final ankle angle [°]",
+        "positive_work_J" => "positive work [J]",
+        "elastic_share" => "elastic share of the positive work [1]",
+        other => other,
+    }
 }
 
 fn column<'a>(table: &'a Table, name: &str) -> Result<Vec<f64>, String> {
@@ -131,7 +156,8 @@ impl Summary {
             final_foot_deg: foot[last].to_degrees(),
             final_ankle_deg: ankle[last].to_degrees(),
             positive_work_j: positive,
-            elastic_share: (positive_in_push_off > 0.0).then(|| returned / positive_in_push_off),
+            elastic_share: (positive >= MIN_POSITIVE_WORK_J && positive_in_push_off > 0.0)
+                .then(|| returned / positive_in_push_off),
             stopped: stopped.map(String::from),
         })
     }

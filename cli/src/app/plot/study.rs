@@ -1,22 +1,26 @@
 //! The studies' charts: the sensitivity tornado and the optimizer's convergence.
 
 use super::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 /// A tornado chart at `path`: one row per (name, change at −, change at +), largest swing on
-/// top, bars from 0 to each change; returns the rows in the order drawn (top first).
+/// top, bars from 0 to each change (none for a NaN), and `note` under it where not empty;
+/// returns the rows in the order drawn (top first).
 pub fn tornado(
     path: &Path,
     title: &str,
     x_label: &str,
+    note: &str,
     rows: &[(String, f64, f64)],
 ) -> Result<Vec<(String, f64, f64)>, String> {
     let err = |e: &dyn std::fmt::Display| format!("plot: {}: {e}", path.display());
+    // The larger of the two changes drawn (a NaN, a run left out, is not drawn).
     let swing = |r: &(String, f64, f64)| {
-        let (a, b) = (r.1.abs(), r.2.abs());
-        if a.is_finite() && b.is_finite() {
-            a.max(b)
+        let m = r.1.abs().max(r.2.abs());
+        if m.is_nan() {
+            0.0
         } else {
-            f64::INFINITY
+            m
         }
     };
     let mut sorted: Vec<(String, f64, f64)> = rows.to_vec();
@@ -33,9 +37,17 @@ pub fn tornado(
     let (x0, x1) = finite_range(&values).ok_or_else(|| err(&"no finite value"))?;
     let (x0, x1) = nice_range(x0, x1);
     let n = sorted.len();
-    let height = (120 + 26 * n as u32).max(300);
-    let root = BitMapBackend::new(path, (900, height)).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| err(&e))?;
+    let note_lines = wrap(note, 110);
+    let note_height = 20 * note_lines.len() as u32 + if note_lines.is_empty() { 0 } else { 12 };
+    let height = (120 + 26 * n as u32).max(300) + note_height;
+    let whole = BitMapBackend::new(path, (900, height)).into_drawing_area();
+    whole.fill(&WHITE).map_err(|e| err(&e))?;
+    let (root, below) = whole.split_vertically(height - note_height);
+    for (i, line) in note_lines.iter().enumerate() {
+        below
+            .draw_text(line, &text_style(14.0, Pos::new(HPos::Left, VPos::Top)), (16, 20 * i as i32))
+            .map_err(|e| err(&e))?;
+    }
     let mut chart = ChartBuilder::on(&root)
         .caption(title, bold(22.0))
         .margin(16)
@@ -102,8 +114,23 @@ pub fn tornado(
             BLACK.stroke_width(1),
         )))
         .map_err(|e| err(&e))?;
-    root.present().map_err(|e| err(&e))?;
+    whole.present().map_err(|e| err(&e))?;
     Ok(sorted)
+}
+
+/// `text` in lines of at most about `width` characters, broken at spaces.
+fn wrap(text: &str, width: usize) -> Vec<String> {
+    let mut lines: Vec<String> = Vec::new();
+    for word in text.split_whitespace() {
+        match lines.last_mut() {
+            Some(line) if line.chars().count() + 1 + word.chars().count() <= width => {
+                line.push(' ');
+                line.push_str(word);
+            }
+            _ => lines.push(word.to_string()),
+        }
+    }
+    lines
 }
 
 /// The optimizer's convergence at `path`: the best cost so far against the evaluations.
