@@ -190,13 +190,35 @@ fn prepare(jump: &Jump) -> Result<(PathBuf, app::dropjump::Options), String> {
     Ok((fmus, opts))
 }
 
+impl Jump {
+    /// The run for a figure's title: scenario and muscle set, and whether --set or
+    /// --excitation changed them.
+    fn label(&self) -> String {
+        let scenario = match self.scenario {
+            Scenario::Thesis => "thesis",
+            Scenario::Physical => "physical",
+        };
+        let muscle = match (&self.muscle, self.scenario.muscle()) {
+            (Some(name), _) => name.as_str(),
+            (None, Some(set)) => set.name,
+            (None, None) => muscle_sets::DEFAULT,
+        };
+        let changed = if self.settings.is_empty() && self.excitation.is_none() {
+            ""
+        } else {
+            ", changed"
+        };
+        format!("{scenario} scenario, muscle set {muscle}{changed}")
+    }
+}
+
 fn dropjump(jump: Jump) -> Result<(), String> {
     if jump.muscle.as_deref() == Some("list") {
         say!("{}", muscle_list().trim_end());
         return Ok(());
     }
     let (fmus, opts) = prepare(&jump)?;
-    let out = jump.out;
+    let out = jump.out.clone();
     let app::dropjump::Run {
         table,
         leg,
@@ -211,7 +233,11 @@ fn dropjump(jump: Jump) -> Result<(), String> {
     let json = out.join("summary.json");
     std::fs::write(&json, summary.to_json()).map_err(|e| format!("{}: {e}", json.display()))?;
     say!("wrote {}", json.display());
-    match app::plot::write_figures(&out, &table, &leg) {
+    let run = app::plot::RunLabel {
+        what: jump.label(),
+        end: app::plot::RunLabel::end_of(&table, stopped.as_deref()),
+    };
+    match app::plot::write_figures(&out, &table, &leg, &run) {
         Ok(files) => say!("wrote {} figures in {}", files.len(), out.display()),
         Err(e) => eprintln!("figures not written: {e}"),
     }

@@ -1,6 +1,7 @@
 //! Time-series line charts with their axes, legend and tick labels.
 
 use super::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 /// Smallest and largest finite value, if any.
 pub(super) fn finite_range<'a>(values: impl IntoIterator<Item = &'a f64>) -> Option<(f64, f64)> {
@@ -48,6 +49,7 @@ pub(super) fn line_chart(
     y_label: &str,
     time: &[f64],
     series: &[(&str, Vec<f64>)],
+    marker: Option<(f64, &str)>,
 ) -> Result<(), String> {
     let err = |e: &dyn std::fmt::Display| format!("plot: {}: {e}", path.display());
     let (t0, t1) = finite_range(time).ok_or_else(|| err(&"no finite time"))?;
@@ -101,6 +103,29 @@ pub(super) fn line_chart(
             }
             first = false;
         }
+    }
+    if let Some((t, what)) = marker {
+        // The event that ended the run: a dashed vertical line with its name at the top.
+        let dashes = (0..40).map(|k| {
+            let (a, b) = (k as f64 / 40.0, (k as f64 + 0.5) / 40.0);
+            PathElement::new(
+                vec![(t, y0 + a * (y1 - y0)), (t, y0 + b * (y1 - y0))],
+                BLACK.stroke_width(1),
+            )
+        });
+        chart.draw_series(dashes).map_err(|e| err(&e))?;
+        let (x, y) = chart.backend_coord(&(t, y1));
+        let (anchor, dx) = if t - t0 > 0.5 * (t1 - t0) {
+            (HPos::Right, -6)
+        } else {
+            (HPos::Left, 6)
+        };
+        root.draw_text(
+            &format!("{what} at {} s", trim_number(t)),
+            &text_style(14.0, Pos::new(anchor, VPos::Top)),
+            (x + dx, y + 4),
+        )
+        .map_err(|e| err(&e))?;
     }
     if series.len() > 1 {
         // Put the legend in the corner that covers the fewest data points.

@@ -36,13 +36,51 @@ pub(super) const LINE_COLOURS: [RGBColor; 3] = [
     RGBColor(44, 160, 44),
 ];
 
+/// What the figures say of the run beside its data: which run it is (scenario and muscle
+/// set, for the titles), and the event that ended it early, if one did (marked on the time
+/// plots at its time: lift-off, or the step an FMU refused).
+#[derive(Debug, Clone, Default)]
+pub struct RunLabel {
+    pub what: String,
+    pub end: Option<(f64, String)>,
+}
+
+impl RunLabel {
+    /// The event that ended a run before its duration: lift-off (the leg's `liftOff` at the
+    /// last point), or the step an FMU refused after the last recorded point (`stopped`, with
+    /// what the FMU said it was).
+    pub fn end_of(table: &Table, stopped: Option<&str>) -> Option<(f64, String)> {
+        let last = *table.column("time")?.last()?;
+        if let Some(why) = stopped {
+            let what = if why.contains("heel contact") {
+                "heel contact, stopped"
+            } else if why.contains("knee constraint") {
+                "past the knee's reach, stopped"
+            } else {
+                "stopped"
+            };
+            return Some((last, what.to_string()));
+        }
+        table
+            .column("liftOff")
+            .and_then(|l| l.last().copied())
+            .filter(|&l| l > 0.5)
+            .map(|_| (last, "lift-off".to_string()))
+    }
+}
+
 /// Writes the figures into `dir` (created if missing), returns the paths written
 /// (sorted by file name, i.e. by figure number).
 ///
 /// A figure whose columns are missing from `table` is skipped. Fails if the table
 /// has no rows or no `time` column, if no font can be loaded, or if a file cannot
 /// be written.
-pub fn write_figures(dir: &Path, table: &Table, leg: &Leg) -> Result<Vec<PathBuf>, String> {
+pub fn write_figures(
+    dir: &Path,
+    table: &Table,
+    leg: &Leg,
+    run: &RunLabel,
+) -> Result<Vec<PathBuf>, String> {
     if table.rows.is_empty() {
         return Err("plot: the table has no rows".to_string());
     }
@@ -142,8 +180,14 @@ pub fn write_figures(dir: &Path, table: &Table, leg: &Leg) -> Result<Vec<PathBuf
             continue;
         }
         let path = dir.join(fig.file);
+        let title = if run.what.is_empty() {
+            fig.title.to_string()
+        } else {
+            format!("{} ({})", fig.title, run.what)
+        };
+        let marker = run.end.as_ref().map(|(t, what)| (*t, what.as_str()));
         guarded(fig.file, || {
-            line_chart(&path, fig.title, "Time [s]", fig.y_label, &time, &series)
+            line_chart(&path, &title, "Time [s]", fig.y_label, &time, &series, marker)
         })?;
         // What is drawn, beside the figure: time, then each series as plotted.
         let mut data = Table::new(
@@ -255,6 +299,20 @@ mod tests {
     use super::*;
     use dropjump_physics::foot_shank::TorqueModel;
 
+    #[test]
+    fn a_run_ends_at_lift_off_or_where_an_fmu_refused_a_step() {
+        let mut t = Table::new(vec!["time".into(), "liftOff".into()]);
+        t.rows = vec![vec![0.0, 0.0], vec![0.1, 0.0], vec![0.2, 1.0]];
+        assert_eq!(RunLabel::end_of(&t, None), Some((0.2, "lift-off".into())));
+        let heel = "stopped at t = 0.2 s: footShank: fmi2DoStep(t = 0.2, h = 0.0001) returned fmi2Discard: heel contact at t = 0.20004 s";
+        assert_eq!(
+            RunLabel::end_of(&t, Some(heel)),
+            Some((0.2, "heel contact, stopped".into()))
+        );
+        t.rows[2][1] = 0.0;
+        assert_eq!(RunLabel::end_of(&t, None), None, "ran to its end");
+    }
+
     fn synthetic_table(n: usize) -> Table {
         let names = [
             "time",
@@ -308,7 +366,12 @@ mod tests {
             .unwrap_or(0);
         let dir =
             std::env::temp_dir().join(format!("dropjump-plot-test-{}-{nanos}", std::process::id()));
-        let written = write_figures(&dir, &synthetic_table(41), &Leg::thesis(TorqueModel::Thesis))
+        let written = write_figures(
+            &dir,
+            &synthetic_table(41),
+            &Leg::thesis(TorqueModel::Thesis),
+            &RunLabel::default(),
+        )
             .expect("figures written");
         let expected = [
             "fig16_angles.png",

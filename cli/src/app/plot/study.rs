@@ -143,5 +143,6 @@ pub fn convergence(path: &Path, evaluations: &[f64], best: &[f64]) -> Result<(),
         "Cost (−rebound height [m])",
         evaluations,
         &[("best", best.to_vec())],
+        None,
     )
 }
