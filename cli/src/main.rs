@@ -18,8 +18,9 @@ use dropjump_physics::muscle_sets;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
-/// Stålbom's (2008) musculotendon unit and foot–shank model as FMI 2.0 FMUs: packages them
-/// and runs the thesis' drop jump through them.
+/// Stålbom's (2008) musculotendon unit and foot–shank model as FMI 2.0 and FMI 3.0 FMUs,
+/// each for co-simulation and model exchange: packages them and runs the thesis' drop jump
+/// through them (co-simulation).
 #[derive(Parser)]
 #[command(name = "dropjump-fmu", version)]
 struct Cli {
@@ -36,10 +37,13 @@ enum Command {
         #[arg(long, value_name = "DIR", default_value = "fmus")]
         out: PathBuf,
     },
-    /// Runs the coupled drop jump and writes its record, figures and the thesis' table.
+    /// Runs the coupled drop jump and writes its record (dropjump.csv, summary.json), the
+    /// figures (fig*.png and work.png, each with its data beside it as .csv) and the thesis'
+    /// table.
     Dropjump(Jump),
     /// Every physical parameter of both FMUs 10 % below and above its value, one drop jump
-    /// each on all cores: sensitivity.csv and a tornado chart.
+    /// each on all cores: sensitivity.csv and a tornado chart (tornado.png, its data
+    /// tornado.csv).
     Sensitivity {
         #[command(flatten)]
         jump: Jump,
@@ -55,7 +59,9 @@ enum Command {
     },
     /// The excitation schedule (pre-activation, onset, stimulation level) that maximises the
     /// rebound height with footAngle ≥ 0, by CMA-ES on all cores: optimum.json, the
-    /// convergence history and the optimal run.
+    /// convergence history (convergence.csv, convergence.png) and the optimal run as
+    /// dropjump writes it (dropjump.csv, summary.json, fig*.png and work.png, each with its
+    /// data beside it as .csv).
     Optimize {
         #[command(flatten)]
         jump: Jump,
@@ -85,7 +91,7 @@ struct Jump {
     /// packaged anew from this build first.
     #[arg(long, value_name = "DIR")]
     fmus: Option<PathBuf>,
-    /// Folder for dropjump.csv and the figures.
+    /// Folder for the files the command writes (its description names them).
     #[arg(long, value_name = "DIR", default_value = "out")]
     out: PathBuf,
     /// A named muscle set (its values go in before every --set); `list` prints them.
