@@ -78,3 +78,54 @@ fn each_set_held_at_its_optimal_length_carries_f_iso_cos_pennation_times_the_cur
         assert!(get(&f, "v_CE").abs() < 1e-9);
     }
 }
+
+/// F_MT of `set` held at its optimal length after the excitation steps from the floor to 1
+/// (activation dynamics on): the time it takes to reach 63 % of its rise over 0.5 s [s].
+fn force_rise_time(set: &MuscleSet, v_max: f64) -> f64 {
+    let (l_mt, _, _) = isometric_at_optimum(set);
+    let mut f = Fmu::new(Which::Mtu);
+    assert_eq!(f.setup(0.0), OK);
+    assert_eq!(f.enter(), OK);
+    for (name, value) in set.parameters() {
+        assert_eq!(f.set_real(&[f.which.vr(name)], &[value]), OK, "{name}");
+    }
+    assert_eq!(f.set_real(&[f.which.vr("v_max")], &[v_max]), OK);
+    assert_eq!(f.set_boolean(&[f.which.vr("activationDynamics")], &[1]), OK);
+    assert_eq!(f.set_real(&[f.which.vr("excitation")], &[0.0]), OK);
+    assert_eq!(f.set_real(&[f.which.vr("l_MT")], &[l_mt]), OK);
+    assert_eq!(f.exit(), OK, "{}: {:?}", set.name, f.log());
+    assert_eq!(f.set_real(&[f.which.vr("excitation")], &[1.0]), OK);
+    let h = 1e-3;
+    let mut force = vec![get(&f, "F_MT")];
+    for _ in 0..500 {
+        assert!(f.do_step(h) <= WARNING, "{}: {:?}", set.name, f.log());
+        force.push(get(&f, "F_MT"));
+    }
+    let (start, end) = (force[0], *force.last().unwrap());
+    let k = force
+        .iter()
+        .position(|&x| x - start >= 0.63 * (end - start))
+        .unwrap();
+    k as f64 * h
+}
+
+/// A set is its source's muscle in speed too: with the fastest shortening its source states
+/// (10 l_Mopt/s, v_max 5) the CE takes up the tendon after an excitation step within tens of
+/// milliseconds, five times as fast as at the thesis' v_max of 1 (2 l_Mopt/s).
+#[test]
+fn a_set_with_its_sources_fastest_shortening_rises_at_its_sources_speed() {
+    for set in SETS.iter().filter(|s| s.max_contraction_velocity == 10.0) {
+        assert_eq!(set.v_max(), 5.0, "{}", set.name);
+        let fast = force_rise_time(set, set.v_max());
+        let thesis = force_rise_time(set, 1.0);
+        println!(
+            "{:<16} 63 % of the force rise after {:.0} ms at v_max {} (the thesis' 1: {:.0} ms)",
+            set.name,
+            1e3 * fast,
+            set.v_max(),
+            1e3 * thesis
+        );
+        assert!(fast < 0.1, "{}: {fast} s", set.name);
+        assert!(thesis > 2.0 * fast, "{}: {thesis} s vs {fast} s", set.name);
+    }
+}

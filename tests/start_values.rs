@@ -13,9 +13,10 @@ fn the_default_set_is_the_muscle_fmus_start_values() {
         (
             d.max_isometric_force,
             d.optimal_fiber_length,
-            d.tendon_slack_length
+            d.tendon_slack_length,
+            d.v_max()
         ),
-        (start::F_ISO, start::L_MOPT, start::L_T0)
+        (start::F_ISO, start::L_MOPT, start::L_T0, start::V_MAX)
     );
     assert_eq!(d.pennation_opt, 0.0);
 }

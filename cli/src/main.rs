@@ -414,19 +414,29 @@ fn optimize(jump: Jump, evaluations: u32, seed: u64) -> Result<(), String> {
 /// `--muscle list`: every named set, its values and its source.
 fn muscle_list() -> String {
     let mut out = String::from(
-        "name             F_iso [N]  l_Mopt [m]  l_T0 [m]  pennation_opt [deg]  source\n",
+        "name             F_iso [N]  l_Mopt [m]  l_T0 [m]  pennation_opt [deg]  v_max (fastest [l_Mopt/s])  tendon strain at F_iso  --scenario physical\n",
     );
     for m in &muscle_sets::SETS {
+        let strain = m
+            .tendon_strain_at_f_iso
+            .map_or("not stated".to_string(), |e| format!("{:.1} %", 100.0 * e));
         out += &format!(
-            "{:<16} {:>9.1}  {:>10.4}  {:>8.4}  {:>19.2}  {}\n",
+            "{:<16} {:>9.1}  {:>10.4}  {:>8.4}  {:>19.2}  {:>8} ({:>4})            {:<22}  {}\n                 source: {}\n",
             m.name,
             m.max_isometric_force,
             m.optimal_fiber_length,
             m.tendon_slack_length,
             m.pennation_opt.to_degrees(),
+            m.v_max(),
+            m.max_contraction_velocity,
+            strain,
+            if m.physical { "yes" } else { "no" },
             m.source
         );
     }
+    out += "Every set runs on the thesis' curves (Eqs. 10-15), whose tendon strain at F_iso is 3.0 % \
+            whatever the source states; --scenario physical lands inside the published ranges \
+            only with the sets marked yes (a single soleus lets the heel down; docs/study.md).\n";
     out
 }
 

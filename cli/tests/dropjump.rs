@@ -958,3 +958,31 @@ fn the_studies_take_the_scenario_and_draw_no_progress_bar_on_a_redirected_stderr
         );
     }
 }
+
+#[test]
+fn the_sets_marked_physical_are_those_the_physical_scenario_runs_inside_its_ranges() {
+    use dropjump_physics::muscle_sets::SETS;
+    let (dir, fmus) = packaged("physical-sets");
+    let list = command("dropjump", &fmus, &dir, &["--muscle", "list"]);
+    let list = String::from_utf8_lossy(&list.stdout).to_string();
+    for set in &SETS {
+        let out = dir.join(set.name);
+        let run = command(
+            "dropjump",
+            &fmus,
+            &out,
+            &["--scenario", "physical", "--muscle", set.name],
+        );
+        let stdout = String::from_utf8_lossy(&run.stdout);
+        let inside = run.status.success() && stdout.contains("inside the published ranges");
+        assert_eq!(inside, set.physical, "{}: {stdout}", set.name);
+        // `--muscle list` says so, with the set's speed.
+        let row = list
+            .lines()
+            .find(|l| l.split_whitespace().next() == Some(set.name))
+            .unwrap_or_else(|| panic!("{} not listed: {list}", set.name));
+        assert!(row.trim_end().ends_with(if set.physical { "yes" } else { "no" }), "{row}");
+        let speed = format!("{} ({:>4})", set.v_max(), set.max_contraction_velocity);
+        assert!(row.contains(&speed), "{row} lacks {speed}");
+    }
+}

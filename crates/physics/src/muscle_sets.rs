@@ -2,11 +2,15 @@
 //! drop jump's own set, two published sets with pennation from OpenSim's models, and one
 //! unit for the whole triceps surae (the physical drop jump's).
 //!
-//! A set is only values for the FMU's parameters (`F_iso`, `l_Mopt`, `l_T0`,
-//! `pennation_opt`); the command line applies one with `--muscle NAME`, and the SSP package
-//! carries each as its own SSV parameter set. The curves stay the thesis' for every set: the
-//! sets of OpenSim's models were fitted to OpenSim's curves, so they give a soleus of the
-//! published size and architecture, not OpenSim's muscle.
+//! A set is the values its source states for the FMU's parameters (`F_iso`, `l_Mopt`,
+//! `l_T0`, `pennation_opt`, `v_max`); the command line applies one with `--muscle NAME`, and
+//! the SSP package carries each as its own SSV parameter set. What a set cannot carry is its
+//! source's curves: every set runs on the thesis' force–length, force–velocity and tendon
+//! curves (Eqs. 10–15). So the tendon's strain at F_iso is the thesis' 3.0 % (Eq. 15) for
+//! every set, where OpenSim's Millard (2012) muscle has 4.9 % by default and Thelen (2003)
+//! 3.3 %: the curve has no stiffness parameter to move it (`tendon_strain_at_f_iso` records
+//! what the source states). The sets of OpenSim's models were fitted to OpenSim's curves, so
+//! they give a soleus of the published size, architecture and speed, not OpenSim's muscle.
 
 /// One named set of the muscle-specific parameters.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -23,17 +27,33 @@ pub struct MuscleSet {
     pub tendon_slack_length: f64,
     /// φ_opt [rad], the pennation angle at the optimal fibre length.
     pub pennation_opt: f64,
+    /// The fastest shortening of the fibre, as the source states it [l_Mopt/s]; the thesis'
+    /// force–velocity curve reaches 0 at v_CE = −2, so the FMU's `v_max` is half of it
+    /// (Eq. 17: dλ_CE/dt = v_max · v_CE). 2 where the source states none (the thesis' v_max 1).
+    pub max_contraction_velocity: f64,
+    /// The tendon's strain at F_iso, where the source states one (see the module's words:
+    /// this model's is its curve's 3.0 %).
+    pub tendon_strain_at_f_iso: Option<f64>,
+    /// Whether `--scenario physical` runs with this set to lift-off (the heel kept off the
+    /// ground): a single soleus lets the heel down.
+    pub physical: bool,
 }
 
 impl MuscleSet {
     /// The set as (FMU parameter name, value), in the order the FMU takes them.
-    pub fn parameters(&self) -> [(&'static str, f64); 4] {
+    pub fn parameters(&self) -> [(&'static str, f64); 5] {
         [
             ("F_iso", self.max_isometric_force),
             ("l_Mopt", self.optimal_fiber_length),
             ("l_T0", self.tendon_slack_length),
             ("pennation_opt", self.pennation_opt),
+            ("v_max", self.v_max()),
         ]
+    }
+
+    /// The FMU's `v_max` for the set's fastest shortening.
+    pub fn v_max(&self) -> f64 {
+        self.max_contraction_velocity / 2.0
     }
 }
 
@@ -50,6 +70,9 @@ pub const SETS: [MuscleSet; 7] = [
         optimal_fiber_length: 0.08,
         tendon_slack_length: 0.22,
         pennation_opt: 0.0,
+        max_contraction_velocity: 2.0,
+        tendon_strain_at_f_iso: None,
+        physical: false,
     },
     MuscleSet {
         name: "opensim-generic",
@@ -58,14 +81,22 @@ pub const SETS: [MuscleSet; 7] = [
         optimal_fiber_length: 0.08,
         tendon_slack_length: 0.22,
         pennation_opt: 0.0,
+        max_contraction_velocity: 2.0,
+        tendon_strain_at_f_iso: None,
+        physical: false,
     },
     MuscleSet {
         name: "thelen2003",
-        source: "Stålbom (2008) Table 2, Article 1: Thelen (2003), J Biomech Eng 125:70-77",
+        source: "Stålbom (2008) Table 2, Article 1: Thelen (2003), J Biomech Eng 125:70-77, \
+                 with its young adults' fastest shortening 10 l_Mopt/s and tendon strain \
+                 3.3 % at F_iso",
         max_isometric_force: 3150.0,
         optimal_fiber_length: 0.030,
         tendon_slack_length: 0.264,
         pennation_opt: 0.0,
+        max_contraction_velocity: 10.0,
+        tendon_strain_at_f_iso: Some(0.033),
+        physical: false,
     },
     MuscleSet {
         name: "pandy1990",
@@ -75,35 +106,51 @@ pub const SETS: [MuscleSet; 7] = [
         optimal_fiber_length: 0.034,
         tendon_slack_length: 0.360,
         pennation_opt: 0.0,
+        max_contraction_velocity: 2.0,
+        tendon_strain_at_f_iso: None,
+        physical: false,
     },
     MuscleSet {
         name: "gait2392",
         source: "OpenSim gait2392 (Delp et al. 1990; Anderson & Pandy 1999), soleus_r in \
-                 opensim-models Models/Gait2392_Simbody/gait2392_millard2012muscle.osim",
+                 opensim-models Models/Gait2392_Simbody/gait2392_millard2012muscle.osim; \
+                 max_contraction_velocity 10 l_Mopt/s, the Millard (2012) tendon's 4.9 % at \
+                 F_iso",
         max_isometric_force: 3549.0,
         optimal_fiber_length: 0.050,
         tendon_slack_length: 0.25,
         pennation_opt: 0.43633231,
+        max_contraction_velocity: 10.0,
+        tendon_strain_at_f_iso: Some(0.049),
+        physical: false,
     },
     MuscleSet {
         name: "rajagopal2016",
         source: "Rajagopal et al. (2016), IEEE Trans Biomed Eng 63:2068-2079, soleus_r in \
-                 opensim-models Models/Rajagopal/Rajagopal2016.osim",
+                 opensim-models Models/Rajagopal/Rajagopal2016.osim; max_contraction_velocity \
+                 10 l_Mopt/s, the Millard (2012) tendon's 4.9 % at F_iso",
         max_isometric_force: 6194.8426229508204,
         optimal_fiber_length: 0.044,
         tendon_slack_length: 0.27675587237597599,
         pennation_opt: 0.38142888,
+        max_contraction_velocity: 10.0,
+        tendon_strain_at_f_iso: Some(0.049),
+        physical: false,
     },
     MuscleSet {
         name: TRICEPS_SURAE,
         source: "one unit for the triceps surae: F_iso the sum of Rajagopal et al. (2016)'s \
                  soleus, gastrocnemius medialis and lateralis (6194.8 + 3115.5 + 1575.1 N, from \
                  PCSA; opensim-models Models/Rajagopal/Rajagopal2016.osim); fibre and tendon \
-                 lengths of Stålbom (2008) Table 2's OpenSim soleus, which fit the leg's path",
+                 lengths of Stålbom (2008) Table 2's OpenSim soleus, which fit the leg's path; \
+                 the fastest shortening of Rajagopal et al.'s muscles, 10 l_Mopt/s",
         max_isometric_force: 6194.8426229508204 + 3115.5147540983598 + 1575.0590163934401,
         optimal_fiber_length: 0.08,
         tendon_slack_length: 0.22,
         pennation_opt: 0.0,
+        max_contraction_velocity: 10.0,
+        tendon_strain_at_f_iso: None,
+        physical: true,
     },
 ];
 
