@@ -9,6 +9,14 @@ fn exe() -> &'static str {
     env!("CARGO_BIN_EXE_dropjump-fmu")
 }
 
+/// The repository: the parent of the cli crate.
+fn repository() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .unwrap()
+        .to_path_buf()
+}
+
 fn scratch(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("dropjump-package-{}-{name}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
@@ -102,12 +110,20 @@ fn both_platforms_are_packed_where_both_toolchains_are_present() {
         }
         let description = String::from_utf8(entry(&fmi3, "modelDescription.xml")).unwrap();
         assert!(description.contains("fmiVersion=\"3.0\""), "{description}");
-        assert_eq!(
-            description,
-            match id {
-                "FootShank" => dropjump_fmu::fmu::foot_shank::interface::MODEL_DESCRIPTION_FMI3,
-                _ => dropjump_fmu::fmu::musculotendon_unit::interface::MODEL_DESCRIPTION_FMI3,
-            }
+        let fmi2 = std::fs::read_to_string(repository().join(format!("modelDescription/{id}.xml")))
+            .unwrap();
+        let (derived, _) =
+            dropjump_modeldesc::fmi3::describe(&dropjump_modeldesc::read(&fmi2).unwrap()).unwrap();
+        assert_eq!(description, derived);
+        // The library packed carries the build id of the sources as they are now.
+        let hash = dropjump_modeldesc::source::source_hash(&repository()).unwrap();
+        let id_now = dropjump_modeldesc::source::build_id(hash);
+        let library = entry(&fmu2, &format!("binaries/linux64/{id}.so"));
+        assert!(
+            library
+                .windows(id_now.len())
+                .any(|w| w == id_now.as_bytes()),
+            "the packed library does not carry {id_now}"
         );
     }
     let stderr = String::from_utf8_lossy(&out.stderr);

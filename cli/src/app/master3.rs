@@ -81,7 +81,7 @@ impl Slave3 {
         // the description itself (read and set as Int64).
         let xml = std::fs::read_to_string(import.archive_path().join("modelDescription.xml"))
             .map_err(|e| format!("{}: modelDescription.xml: {e}", path.display()))?;
-        super::xml_elements::for_each_element(&xml, |parent, name, attributes| {
+        dropjump_modeldesc::xml::for_each_element(&xml, |parent, name, attributes| {
             if (parent, name) == ("ModelVariables", "Enumeration") {
                 let get = |key: &str| attributes.iter().find(|(k, _)| k == key).map(|(_, v)| v);
                 if let (Some(name), Some(vr)) = (get("name"), get("valueReference")) {

@@ -12,5 +12,3 @@ pub mod sensitivity;
 pub mod ssp;
 pub mod summary;
 pub mod table;
-#[path = "../../../src/xml_elements.rs"]
-pub mod xml_elements;

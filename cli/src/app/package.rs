@@ -15,7 +15,7 @@ pub struct FmuSource {
     pub identifier: &'static str,
     /// FMI 2.0, `modelDescription/<identifier>.xml`.
     pub model_description: &'static str,
-    /// FMI 3.0, generated from the FMI 2.0 one by build.rs.
+    /// FMI 3.0, derived from the FMI 2.0 one.
     pub model_description_fmi3: &'static str,
     pub documentation: &'static str,
 }
@@ -54,23 +54,31 @@ impl Fmi {
     }
 }
 
+/// The FMUs to package: each FMI 2.0 description as written, its FMI 3.0 one as
+/// `dropjump-modeldesc` derives it (cli/build.rs).
 pub fn sources() -> Vec<FmuSource> {
-    use dropjump_fmu::fmu;
     vec![
         FmuSource {
-            identifier: fmu::musculotendon_unit::interface::MODEL_IDENTIFIER,
-            model_description: fmu::musculotendon_unit::interface::MODEL_DESCRIPTION,
-            model_description_fmi3: fmu::musculotendon_unit::interface::MODEL_DESCRIPTION_FMI3,
+            identifier: "MusculotendonUnit",
+            model_description: include_str!("../../../modelDescription/MusculotendonUnit.xml"),
+            model_description_fmi3: include_str!(concat!(
+                env!("OUT_DIR"),
+                "/MusculotendonUnit.fmi3.xml"
+            )),
             documentation: include_str!("../../../docs/fmu/MusculotendonUnit.html"),
         },
         FmuSource {
-            identifier: fmu::foot_shank::interface::MODEL_IDENTIFIER,
-            model_description: fmu::foot_shank::interface::MODEL_DESCRIPTION,
-            model_description_fmi3: fmu::foot_shank::interface::MODEL_DESCRIPTION_FMI3,
+            identifier: "FootShank",
+            model_description: include_str!("../../../modelDescription/FootShank.xml"),
+            model_description_fmi3: include_str!(concat!(env!("OUT_DIR"), "/FootShank.fmi3.xml")),
             documentation: include_str!("../../../docs/fmu/FootShank.html"),
         },
     ]
 }
+
+/// The build id a library of the sources this packager was built from carries
+/// (`dropjump_fmu::BUILD_ID`), computed by cli/build.rs without the library.
+pub const BUILD_ID: &str = env!("DROPJUMP_BUILD_ID");
 
 /// A platform an FMU carries a binary for (FMI 2.0 §2.3: `binaries/<platform>/<id>.<ext>`).
 /// The packager runs on Linux x86-64: linux64 is the host's build, the others cross builds.
@@ -260,9 +268,9 @@ pub fn libraries() -> Result<Libraries, String> {
 }
 
 /// Refuses a library that was not built from the sources this packager was built from (its
-/// model descriptions would not be the library's): both carry `dropjump_fmu::BUILD_ID`.
+/// model descriptions would not be the library's): both carry [`BUILD_ID`].
 pub fn check_build(library: &Path, binary: &[u8]) -> Result<(), String> {
-    let ours = dropjump_fmu::BUILD_ID.as_bytes();
+    let ours = BUILD_ID.as_bytes();
     let prefix = &ours[..ours.len() - 16];
     let theirs = binary
         .windows(ours.len())
@@ -274,7 +282,7 @@ pub fn check_build(library: &Path, binary: &[u8]) -> Result<(), String> {
             "{} was built from other sources ({}) than this packager ({}): rebuild both with `cargo build --release` (and `--target x86_64-pc-windows-gnu` for win64), or run `cargo run --release -- package`",
             library.display(),
             found.unwrap_or_else(|| "no build id".into()),
-            &dropjump_fmu::BUILD_ID[prefix.len()..]
+            &BUILD_ID[prefix.len()..]
         )),
     }
 }
@@ -505,13 +513,13 @@ mod tests {
 
     #[test]
     fn a_library_of_these_sources_is_packed() {
-        let lib = library_with(dropjump_fmu::BUILD_ID);
+        let lib = library_with(BUILD_ID);
         assert_eq!(check_build(Path::new("lib.so"), &lib), Ok(()));
     }
 
     #[test]
     fn a_library_of_other_sources_or_without_an_id_is_refused_with_both_ids() {
-        let ours = dropjump_fmu::BUILD_ID;
+        let ours = BUILD_ID;
         let other = format!("{}{}", &ours[..ours.len() - 16], "0123456789abcdef");
         assert_ne!(other, ours);
         let refused = check_build(Path::new("old.dll"), &library_with(&other)).unwrap_err();
@@ -523,7 +531,7 @@ mod tests {
 
     #[test]
     fn the_build_id_is_a_hash_of_the_sources() {
-        let (prefix, hash) = dropjump_fmu::BUILD_ID.split_at(dropjump_fmu::BUILD_ID.len() - 16);
+        let (prefix, hash) = BUILD_ID.split_at(BUILD_ID.len() - 16);
         assert_eq!(prefix, "dropjump-fmu source ");
         assert!(hash.bytes().all(|b| b.is_ascii_hexdigit()), "{hash}");
     }

@@ -9,7 +9,7 @@
 use super::dropjump::{self, Options};
 use super::master::{Fmu, Slave};
 use super::package;
-use super::ssp::parse_interface;
+use super::ssp::Interface;
 use super::summary::{Summary, FIELDS};
 use std::path::Path;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -36,7 +36,7 @@ pub fn varied() -> Result<Vec<String>, String> {
             "MusculotendonUnit" => "muscle",
             other => return Err(format!("sensitivity: unknown FMU {other}")),
         };
-        let interface = parse_interface(source.model_description)?;
+        let interface = Interface::read(source.model_description)?;
         for v in interface.parameters() {
             let start: f64 = match (v.kind.as_str(), v.start.as_deref()) {
                 ("Real", Some(s)) => s.parse().map_err(|_| format!("{}: start {s}", v.name))?,

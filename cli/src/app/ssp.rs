@@ -12,8 +12,8 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use super::package::{escape, write_zip, ZipEntry};
-use super::xml_elements::for_each_element;
 use dropjump_fmu::muscle_sets::{self, MuscleSet};
+pub use dropjump_modeldesc::ssp::{Interface, ScalarVariable, Unit};
 
 /// File name of the package in the output directory.
 pub const SSP_FILE: &str = "DropJump.ssp";
@@ -31,123 +31,6 @@ pub const CONNECTIONS: [(&str, &str, &str, &str); 2] = [
     ("footShank", "l_MT", "muscle", "l_MT"),
     ("muscle", "F_MT", "footShank", "F_MT"),
 ];
-
-/// One ScalarVariable of a model description, as far as the SSD needs it.
-#[derive(Debug, Clone, PartialEq)]
-pub struct ScalarVariable {
-    pub name: String,
-    pub causality: String,
-    /// Real, Integer, Boolean, String or Enumeration.
-    pub kind: String,
-    pub unit: Option<String>,
-    pub start: Option<String>,
-}
-
-/// A unit definition: its name and the attributes of its `BaseUnit` (kg, m, s, factor, ...).
-#[derive(Debug, Clone, PartialEq)]
-pub struct Unit {
-    pub name: String,
-    pub base: Vec<(String, String)>,
-}
-
-/// What the SSD needs to know of one FMU, read from its model description.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Interface {
-    pub identifier: String,
-    pub variables: Vec<ScalarVariable>,
-    pub units: Vec<Unit>,
-    /// startTime, stopTime, stepSize of the DefaultExperiment, as written.
-    pub default_experiment: Option<(String, String, String)>,
-}
-
-impl Interface {
-    pub fn variable(&self, name: &str) -> Option<&ScalarVariable> {
-        self.variables.iter().find(|v| v.name == name)
-    }
-
-    fn unit(&self, name: &str) -> Option<&Unit> {
-        self.units.iter().find(|u| u.name == name)
-    }
-
-    /// The connectors of a component: every input and output the SSP type system can carry.
-    /// Enumerations are left out (libcosim refuses enumeration connectors outright).
-    pub fn connectors(&self) -> impl Iterator<Item = &ScalarVariable> {
-        self.variables.iter().filter(|v| {
-            matches!(v.causality.as_str(), "input" | "output") && v.kind != "Enumeration"
-        })
-    }
-
-    /// The parameters the SSV sets: every parameter with a start value, except enumerations
-    /// (libcosim aborts on `ssv:Enumeration`), which keep their start values.
-    pub fn parameters(&self) -> impl Iterator<Item = &ScalarVariable> {
-        self.variables
-            .iter()
-            .filter(|v| v.causality == "parameter" && v.start.is_some() && v.kind != "Enumeration")
-    }
-}
-
-fn get(attributes: &[(String, String)], key: &str) -> Option<String> {
-    attributes
-        .iter()
-        .find(|(k, _)| k == key)
-        .map(|(_, v)| v.clone())
-}
-
-/// Reads the parts of a model description the SSD is made of.
-pub fn parse_interface(xml: &str) -> Result<Interface, String> {
-    let mut interface = Interface {
-        identifier: String::new(),
-        variables: Vec::new(),
-        units: Vec::new(),
-        default_experiment: None,
-    };
-    for_each_element(xml, |parent, name, a| {
-        match (parent, name) {
-            ("fmiModelDescription", "CoSimulation") => {
-                interface.identifier = get(a, "modelIdentifier").unwrap_or_default();
-            }
-            ("fmiModelDescription", "DefaultExperiment") => {
-                interface.default_experiment = Some((
-                    get(a, "startTime").unwrap_or_else(|| "0".into()),
-                    get(a, "stopTime").ok_or("DefaultExperiment has no stopTime")?,
-                    get(a, "stepSize").ok_or("DefaultExperiment has no stepSize")?,
-                ));
-            }
-            ("UnitDefinitions", "Unit") => interface.units.push(Unit {
-                name: get(a, "name").ok_or("Unit without a name")?,
-                base: Vec::new(),
-            }),
-            ("Unit", "BaseUnit") => {
-                if let Some(u) = interface.units.last_mut() {
-                    u.base = a.to_vec();
-                }
-            }
-            ("ModelVariables", "ScalarVariable") => interface.variables.push(ScalarVariable {
-                name: get(a, "name").ok_or("ScalarVariable without a name")?,
-                causality: get(a, "causality").unwrap_or_else(|| "local".into()),
-                kind: String::new(),
-                unit: None,
-                start: None,
-            }),
-            (
-                "ScalarVariable",
-                kind @ ("Real" | "Integer" | "Boolean" | "String" | "Enumeration"),
-            ) => {
-                if let Some(v) = interface.variables.last_mut() {
-                    v.kind = kind.to_string();
-                    v.unit = get(a, "unit");
-                    v.start = get(a, "start");
-                }
-            }
-            _ => {}
-        }
-        Ok(())
-    })?;
-    if interface.identifier.is_empty() {
-        return Err("no CoSimulation/@modelIdentifier".into());
-    }
-    Ok(interface)
-}
 
 /// `<ssc:Unit>` elements for `names`, each defined once, in the order first used.
 fn units_xml(names: &[String], interfaces: &[&Interface], indent: &str) -> Result<String, String> {
@@ -410,7 +293,7 @@ pub fn write_ssp(
     let interfaces: BTreeMap<String, Interface> = sources
         .iter()
         .map(|(id, xml)| {
-            parse_interface(xml)
+            Interface::read(xml)
                 .map(|i| (id.to_string(), i))
                 .map_err(|e| format!("{id}: {e}"))
         })
@@ -463,35 +346,48 @@ pub fn write_ssp(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use dropjump_fmu::fmu;
+    use crate::app::package::sources;
 
     fn interfaces() -> (Interface, Interface) {
+        let xml = |id: &str| {
+            sources()
+                .into_iter()
+                .find(|s| s.identifier == id)
+                .unwrap()
+                .model_description
+        };
         (
-            parse_interface(fmu::foot_shank::interface::MODEL_DESCRIPTION).unwrap(),
-            parse_interface(fmu::musculotendon_unit::interface::MODEL_DESCRIPTION).unwrap(),
+            Interface::read(xml("FootShank")).unwrap(),
+            Interface::read(xml("MusculotendonUnit")).unwrap(),
         )
     }
 
     #[test]
-    fn connectors_are_the_generated_inputs_and_outputs() {
-        // The parsed XML and build.rs's generated table must agree on who is input and output.
-        use dropjump_fmu::layer::variables::Causality;
+    fn connectors_are_the_inputs_and_outputs_but_enumerations() {
         let (leg, muscle) = interfaces();
-        for (i, table) in [
-            (&leg, fmu::foot_shank::interface::VARIABLES),
-            (&muscle, fmu::musculotendon_unit::interface::VARIABLES),
-        ] {
-            let from_xml: Vec<&str> = i.connectors().map(|v| v.name.as_str()).collect();
-            let from_table: Vec<&str> = table
+        for (i, id) in [(&leg, "FootShank"), (&muscle, "MusculotendonUnit")] {
+            let d = sources()
+                .into_iter()
+                .find(|s| s.identifier == id)
+                .map(|s| dropjump_modeldesc::read(s.model_description).unwrap())
+                .unwrap();
+            let from_ssp: Vec<&str> = i.connectors().map(|v| v.name.as_str()).collect();
+            let from_description: Vec<&str> = d
+                .vars
                 .iter()
-                .filter(|v| matches!(v.causality, Causality::Input | Causality::Output))
-                .map(|v| v.name)
+                .filter(|v| matches!(v.causality.as_str(), "input" | "output"))
+                .filter(|v| v.kind != "Enumeration")
+                .map(|v| v.name.as_str())
                 .collect();
-            assert_eq!(from_xml, from_table);
+            assert_eq!(from_ssp, from_description);
         }
-        for name in ["footAngle", "ankleAngle", "GRF", "l_MT", "F_MT"] {
+        for name in ["footAngle", "ankleAngle", "GRF", "l_MT", "F_MT", "liftOff"] {
             assert!(leg.connectors().any(|v| v.name == name), "{name}");
         }
+        for name in ["l_MT", "activation", "excitation", "F_MT"] {
+            assert!(muscle.connectors().any(|v| v.name == name), "{name}");
+        }
+        assert!(!leg.connectors().any(|v| v.name == "torqueModel"));
     }
 
     #[test]

@@ -1,8 +1,6 @@
 //! One walk over the elements of an XML document, each with its parent's name and its
-//! attributes in document order: how `build.rs` (which checks the model descriptions and
-//! generates the Rust view of them) and the command line's SSP writer read model descriptions.
-//! Both include this file by its path; it is not a module of the FMU library, and it uses
-//! nothing but quick-xml.
+//! attributes in document order: how every reader of this crate (and the command line's FMI
+//! 3.0 importer) reads a model description.
 
 use quick_xml::events::{BytesStart, Event};
 use quick_xml::Reader;
