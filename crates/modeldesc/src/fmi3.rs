@@ -502,9 +502,8 @@ pub fn describe(d: &Description) -> Result<(String, Vec<InputDerivative>), Strin
         let kind = fmi3_type(&v.kind, &v.name)?;
         element(&mut variables, 4, kind, &variable_attributes(v, d)?, "");
     }
-    if !extras.is_empty() {
-        variables += "    <!-- FMI 3.0 only: the first derivatives of inputs a co-simulation step uses (FMI 2.0: fmi2SetRealInputDerivatives). -->\n";
-    }
+    // The FMI 3.0-only inputs follow the FMI 2.0 variables; no XML comment says so, since
+    // some importers (OMSimulator) take a comment in ModelVariables for a variable.
     for e in &extras {
         let a = [
             attr("name", &e.name),

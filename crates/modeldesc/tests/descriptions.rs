@@ -139,6 +139,25 @@ fn the_fmi3_description_of_a_small_model() {
 }
 
 #[test]
+fn no_comment_inside_the_variables_or_the_structure_of_an_fmi3_description() {
+    for text in ["FootShank", "MusculotendonUnit"]
+        .map(|id| {
+            fmi3::describe(&fmi2::read(&description(id)).unwrap())
+                .unwrap()
+                .0
+        })
+        .into_iter()
+        .chain([fmi3::describe(&fmi2::read(SMALL).unwrap()).unwrap().0])
+    {
+        for list in ["ModelVariables", "ModelStructure"] {
+            let start = text.find(&format!("<{list}>")).unwrap();
+            let end = text.find(&format!("</{list}>")).unwrap();
+            assert!(!text[start..end].contains("<!--"), "a comment in {list}");
+        }
+    }
+}
+
+#[test]
 fn a_description_fmi3_cannot_carry_is_refused() {
     let odd = SMALL.replace(
         "numberOfEventIndicators=\"0\"",
