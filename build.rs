@@ -65,6 +65,7 @@ fn generate(d: &Description, xml_path: &Path) -> String {
         }
     }
     writeln!(s, "}}").unwrap();
+    domains(&mut s, d);
     for (t, items) in &d.enums {
         writeln!(
             s,
@@ -145,6 +146,54 @@ fn generate(d: &Description, xml_path: &Path) -> String {
     };
     writeln!(s, "pub static INFO: ModelInfo = ModelInfo {{ identifier: MODEL_IDENTIFIER, guid: GUID, model_description: MODEL_DESCRIPTION, variables: VARIABLES, states: &[{}], derivatives: &[{}], event_indicators: &[{}], input_derivatives: &[{}] }};", list(&states), list(&derivatives), list(&d.event_indicators), d.input_derivatives.iter().map(|(a, b)| format!("({a}, {b})")).collect::<Vec<_>>().join(", ")).unwrap();
     s
+}
+
+/// `pub mod domain`: the range of every Real and Integer parameter and input, as its `min`,
+/// `max` and the open bounds of the vendor annotation declare it (none: only finite).
+fn domains(s: &mut String, d: &Description) {
+    writeln!(
+        s,
+        "/// The declared range of each Real and Integer parameter and input.\n#[allow(dead_code)]\npub mod domain {{\n    use crate::fmu::domain::{{Bound, Domain}};"
+    )
+    .unwrap();
+    let bound = |b: Option<fmi2::Bound>| match b {
+        Some(b) => format!("Some(Bound {{ value: {:?}, open: {} }})", b.value, b.open),
+        None => "None".into(),
+    };
+    for v in &d.vars {
+        if !matches!(v.causality.as_str(), "parameter" | "input")
+            || !matches!(v.kind.as_str(), "Real" | "Integer")
+        {
+            continue;
+        }
+        let range = d.domain(v).expect("a checked description");
+        let unit = v.unit.as_deref().filter(|u| *u != "1").unwrap_or("");
+        let display = v.display_unit.as_ref().map(|du| {
+            let factor = d
+                .unit_definitions
+                .iter()
+                .filter(|u| Some(&u.name) == v.unit.as_ref())
+                .flat_map(|u| &u.display_units)
+                .find(|a| a.iter().any(|(k, x)| k == "name" && x == du))
+                .and_then(|a| a.iter().find(|(k, _)| k == "factor"))
+                .map_or(1.0, |(_, f)| {
+                    f.parse::<f64>().expect("a display unit's factor")
+                });
+            format!("Some(({du:?}, {factor:?}))")
+        });
+        writeln!(
+            s,
+            "    pub const {}: Domain = Domain {{ name: {:?}, unit: {unit:?}, display: {}, integer: {}, min: {}, max: {} }};",
+            constant_name(&v.name),
+            v.name,
+            display.unwrap_or_else(|| "None".into()),
+            v.kind == "Integer",
+            bound(range.and_then(|r| r.min)),
+            bound(range.and_then(|r| r.max)),
+        )
+        .unwrap();
+    }
+    writeln!(s, "}}").unwrap();
 }
 
 fn main() {

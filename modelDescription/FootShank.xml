@@ -71,8 +71,12 @@
            fmi3InputDerivatives: FMI 3.0 has no fmi3SetRealInputDerivatives; the derivative of an
              input is an input of its own whose derivative attribute names it. Pairs D:I, the
              value reference D of der(input I) in the FMI 3.0 description; FMI 2.0 masters use
-             fmi2SetRealInputDerivatives. -->
-      <Interface eventIndicators="11 8" fmi3InputDerivatives="39:1"/>
+             fmi2SetRealInputDerivatives.
+           exclusiveMin, exclusiveMax: the variables whose min (max) is itself refused, an open
+             bound (FMI's min and max are closed): m_foot > 0, 0 < tolerance < 1. -->
+      <Interface eventIndicators="11 8" fmi3InputDerivatives="39:1"
+        exclusiveMin="m_foot l_foot m_shank l_shank path_shank_fraction path_foot_factor tolerance"
+        exclusiveMax="tolerance"/>
     </Tool>
   </VendorAnnotations>
 
@@ -131,7 +135,7 @@
     </ScalarVariable>
     <!-- 14 -->
     <ScalarVariable name="m_foot" valueReference="13" causality="parameter" variability="fixed" initial="exact" description="Mass of both feet (Table 3); must be positive">
-      <Real unit="kg" start="2.2"/>
+      <Real unit="kg" start="2.2" min="0"/>
     </ScalarVariable>
     <!-- 15 -->
     <ScalarVariable name="lc_foot" valueReference="14" causality="parameter" variability="fixed" initial="exact" description="Toe to foot centre of mass (Table 3)">
@@ -139,7 +143,7 @@
     </ScalarVariable>
     <!-- 16 -->
     <ScalarVariable name="l_foot" valueReference="15" causality="parameter" variability="fixed" initial="exact" description="Toe to ankle, l1 (Table 3); must be positive">
-      <Real unit="m" start="0.175"/>
+      <Real unit="m" start="0.175" min="0"/>
     </ScalarVariable>
     <!-- 17 -->
     <ScalarVariable name="J_foot" valueReference="16" causality="parameter" variability="fixed" initial="exact" description="Moment of inertia of both feet about their centre of mass (Table 3)">
@@ -147,7 +151,7 @@
     </ScalarVariable>
     <!-- 18 -->
     <ScalarVariable name="m_shank" valueReference="17" causality="parameter" variability="fixed" initial="exact" description="Mass of both shanks (Table 3); must be positive">
-      <Real unit="kg" start="7.5"/>
+      <Real unit="kg" start="7.5" min="0"/>
     </ScalarVariable>
     <!-- 19 -->
     <ScalarVariable name="lc_shank" valueReference="18" causality="parameter" variability="fixed" initial="exact" description="Ankle to shank centre of mass (Table 3)">
@@ -155,7 +159,7 @@
     </ScalarVariable>
     <!-- 20 -->
     <ScalarVariable name="l_shank" valueReference="19" causality="parameter" variability="fixed" initial="exact" description="Ankle to knee, l2 (Table 3); must be positive">
-      <Real unit="m" start="0.435"/>
+      <Real unit="m" start="0.435" min="0"/>
     </ScalarVariable>
     <!-- 21 -->
     <ScalarVariable name="J_shank" valueReference="20" causality="parameter" variability="fixed" initial="exact" description="Moment of inertia of both shanks about their centre of mass (Table 3)">
@@ -175,7 +179,7 @@
     </ScalarVariable>
     <!-- 25 -->
     <ScalarVariable name="path_shank_fraction" valueReference="24" causality="parameter" variability="fixed" initial="exact" description="Soleus origin on the shank, as a fraction of l2 above the ankle (Appendix LMTL); must be positive">
-      <Real unit="1" start="0.65"/>
+      <Real unit="1" start="0.65" min="0"/>
     </ScalarVariable>
     <!-- 26 -->
     <ScalarVariable name="path_angle" valueReference="25" causality="parameter" variability="fixed" initial="exact" description="Heel insertion angle below the toe-ankle line (Appendix CMTA = pi/18)">
@@ -183,7 +187,7 @@
     </ScalarVariable>
     <!-- 27 -->
     <ScalarVariable name="path_foot_factor" valueReference="26" causality="parameter" variability="fixed" initial="exact" description="Heel insertion distance from the toe, as a multiple of l1 (Appendix FMTF); must be positive">
-      <Real unit="1" start="1.07"/>
+      <Real unit="1" start="1.07" min="0"/>
     </ScalarVariable>
     <!-- 28 -->
     <ScalarVariable name="theta1_start" valueReference="27" causality="parameter" variability="fixed" initial="exact" description="theta1 at ground contact (Appendix: 54 deg)">
@@ -203,7 +207,7 @@
     </ScalarVariable>
     <!-- 32 -->
     <ScalarVariable name="tolerance" valueReference="31" causality="parameter" variability="fixed" initial="exact" description="Relative and absolute error tolerance of the integration inside each step, in (0, 1)">
-      <Real unit="1" start="1e-8"/>
+      <Real unit="1" start="1e-8" min="0" max="1"/>
     </ScalarVariable>
     <!-- 33 -->
     <ScalarVariable name="E_kin" valueReference="32" causality="output" variability="continuous" initial="calculated" description="Kinetic energy of feet, shanks and the thigh-HAT point mass at the knee (Table 3 masses, both legs): 1/2 M(theta1) omega1^2 of the Lagrangian (Eq. 22)">

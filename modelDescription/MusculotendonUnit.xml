@@ -55,8 +55,12 @@
            fmi3InputDerivatives: FMI 3.0 has no fmi3SetRealInputDerivatives; the derivative of an
              input is an input of its own whose derivative attribute names it. Pairs D:I, the
              value reference D of der(input I) in the FMI 3.0 description (der(l_MT) 36,
-             der(excitation) 37); FMI 2.0 masters use fmi2SetRealInputDerivatives. -->
-      <Interface fmi3InputDerivatives="36:1 37:25"/>
+             der(excitation) 37); FMI 2.0 masters use fmi2SetRealInputDerivatives.
+           exclusiveMin, exclusiveMax: the variables whose min (max) is itself refused, an open
+             bound (FMI's min and max are closed): F_iso > 0, 0 < tolerance < 1. -->
+      <Interface fmi3InputDerivatives="36:1 37:25"
+        exclusiveMin="F_iso l_Mopt l_T0 v_max tolerance tau_act tau_deact"
+        exclusiveMax="tolerance"/>
     </Tool>
   </VendorAnnotations>
 
@@ -143,23 +147,23 @@
     </ScalarVariable>
     <!-- 21 -->
     <ScalarVariable name="F_iso" valueReference="20" causality="parameter" variability="fixed" initial="exact" description="Maximum isometric force F_ISO,Max (drop jump: 7000 N); must be positive">
-      <Real unit="N" start="7000"/>
+      <Real unit="N" start="7000" min="0"/>
     </ScalarVariable>
     <!-- 22 -->
     <ScalarVariable name="l_Mopt" valueReference="21" causality="parameter" variability="fixed" initial="exact" description="Optimal fibre length l_M,opt; must be positive">
-      <Real unit="m" displayUnit="mm" start="0.08"/>
+      <Real unit="m" displayUnit="mm" start="0.08" min="0"/>
     </ScalarVariable>
     <!-- 23 -->
     <ScalarVariable name="l_T0" valueReference="22" causality="parameter" variability="fixed" initial="exact" description="Tendon slack length l_T0; must be positive">
-      <Real unit="m" displayUnit="mm" start="0.22"/>
+      <Real unit="m" displayUnit="mm" start="0.22" min="0"/>
     </ScalarVariable>
     <!-- 24 -->
     <ScalarVariable name="v_max" valueReference="23" causality="parameter" variability="fixed" initial="exact" description="Velocity scale in optimal fibre lengths per second: d lambda_CE/dt = v_max * v_CE. 1 reproduces the thesis (Eq. 17); must be positive">
-      <Real unit="1/s" start="1"/>
+      <Real unit="1/s" start="1" min="0"/>
     </ScalarVariable>
     <!-- 25 -->
     <ScalarVariable name="tolerance" valueReference="24" causality="parameter" variability="fixed" initial="exact" description="Relative and absolute error tolerance of the integration inside each step, in (0, 1)">
-      <Real unit="1" start="1e-8"/>
+      <Real unit="1" start="1e-8" min="0" max="1"/>
     </ScalarVariable>
     <!-- 26 -->
     <ScalarVariable name="excitation" valueReference="25" causality="input" variability="continuous" description="Neural excitation u in [0, 1], used with activationDynamics (Zajac 1989); its first derivative is used inside a step">
@@ -171,11 +175,11 @@
     </ScalarVariable>
     <!-- 28 -->
     <ScalarVariable name="tau_act" valueReference="27" causality="parameter" variability="fixed" initial="exact" description="Activation time constant tau_act of the activation dynamics; must be positive">
-      <Real unit="s" start="0.01"/>
+      <Real unit="s" start="0.01" min="0"/>
     </ScalarVariable>
     <!-- 29 -->
     <ScalarVariable name="tau_deact" valueReference="28" causality="parameter" variability="fixed" initial="exact" description="Deactivation time constant tau_deact of the activation dynamics; must be positive">
-      <Real unit="s" start="0.04"/>
+      <Real unit="s" start="0.04" min="0"/>
     </ScalarVariable>
     <!-- 30 -->
     <ScalarVariable name="pennation_opt" valueReference="29" causality="parameter" variability="fixed" initial="exact" description="Pennation angle at optimal fibre length, constant-thickness geometry lambda_M sin(phi) = sin(pennation_opt); 0 (the thesis) has the fibre along the tendon; in [0, 60 deg]">

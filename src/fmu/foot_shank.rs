@@ -1,5 +1,6 @@
 //! `FootShank.fmu`: the leg of `crate::foot_shank` behind the FMI layer.
 
+use super::domain::Domain;
 use crate::foot_shank::{
     Acceleration, ContactEnd, Kinematics, Leg, MusclePath, OutOfReach, Segments, TorqueModel,
     SOLE_OFFSET,
@@ -13,7 +14,7 @@ use crate::ode::{Integrator, QuickTrials, Rhs, BS32, DP54};
 pub mod interface {
     include!(concat!(env!("OUT_DIR"), "/FootShank.rs"));
 }
-use interface::{start, torquemodel, vr};
+use interface::{domain, start, torquemodel, vr};
 
 #[derive(Debug, Clone, PartialEq)]
 pub struct FootShank {
@@ -219,24 +220,6 @@ struct Reached {
     integrator: Integrator,
 }
 
-fn positive(name: &str, unit: &str, x: f64) -> Result<f64, String> {
-    if x.is_finite() && x > 0.0 {
-        Ok(x)
-    } else {
-        Err(format!("{name} = {x} {unit} must be finite and positive"))
-    }
-}
-
-fn non_negative(name: &str, unit: &str, x: f64) -> Result<f64, String> {
-    if x.is_finite() && x >= 0.0 {
-        Ok(x)
-    } else {
-        Err(format!(
-            "{name} = {x} {unit} must be finite and not negative"
-        ))
-    }
-}
-
 impl FootShank {
     /// The leg at the model description's start values (Table 3 of the thesis, both legs, the
     /// thesis' torque form).
@@ -358,14 +341,40 @@ impl FootShank {
         }
     }
 
-    /// Sets one Real after checking it; on refusal nothing changes.
+    /// Every parameter and input as (its declared range, its value now): what the setters
+    /// check one by one, the FMU-state reader checks all at once.
+    fn ranged_values(&self) -> [(&'static Domain, f64); 19] {
+        let s = &self.leg.segments;
+        let p = &self.leg.path;
+        [
+            (&domain::F_MT, self.force),
+            (&domain::M_FOOT, s.foot_mass),
+            (&domain::LC_FOOT, s.foot_com),
+            (&domain::L_FOOT, s.foot_length),
+            (&domain::J_FOOT, s.foot_inertia),
+            (&domain::M_SHANK, s.shank_mass),
+            (&domain::LC_SHANK, s.shank_com),
+            (&domain::L_SHANK, s.shank_length),
+            (&domain::J_SHANK, s.shank_inertia),
+            (&domain::M_THIGH, self.m_thigh_hat.0),
+            (&domain::M_HAT, self.m_thigh_hat.1),
+            (&domain::G, s.gravity),
+            (&domain::PATH_SHANK_FRACTION, p.shank_fraction),
+            (&domain::PATH_ANGLE, p.angle()),
+            (&domain::PATH_FOOT_FACTOR, p.foot_factor),
+            (&domain::THETA1_START, self.theta1_start),
+            (&domain::V_KNEE_START, self.v_knee_start),
+            (&domain::N_LEGS, self.leg.legs),
+            (&domain::TOLERANCE, self.integrator.tolerance),
+        ]
+    }
+
+    /// Sets one Real after checking it against its declared range; on refusal nothing changes.
     fn apply_real(&mut self, r: u32, x: f64) -> Result<(), String> {
         let s = &mut self.leg.segments;
         match r {
             vr::F_MT => {
-                if !x.is_finite() {
-                    return Err(format!("F_MT = {x} N is not finite"));
-                }
+                domain::F_MT.check(x)?;
                 // Of the outputs only der(omega1) depends on the force.
                 if self.initialized {
                     if let Ok(a) = self.acceleration_parts() {
@@ -379,47 +388,34 @@ impl FootShank {
                 }
                 self.force = x;
             }
-            vr::M_FOOT => s.foot_mass = positive("m_foot", "kg", x)?,
-            vr::LC_FOOT => s.foot_com = non_negative("lc_foot", "m", x)?,
-            vr::L_FOOT => s.foot_length = positive("l_foot", "m", x)?,
-            vr::J_FOOT => s.foot_inertia = non_negative("J_foot", "kg m²", x)?,
-            vr::M_SHANK => s.shank_mass = positive("m_shank", "kg", x)?,
-            vr::LC_SHANK => s.shank_com = non_negative("lc_shank", "m", x)?,
-            vr::L_SHANK => s.shank_length = positive("l_shank", "m", x)?,
-            vr::J_SHANK => s.shank_inertia = non_negative("J_shank", "kg m²", x)?,
+            vr::M_FOOT => s.foot_mass = domain::M_FOOT.check(x)?,
+            vr::LC_FOOT => s.foot_com = domain::LC_FOOT.check(x)?,
+            vr::L_FOOT => s.foot_length = domain::L_FOOT.check(x)?,
+            vr::J_FOOT => s.foot_inertia = domain::J_FOOT.check(x)?,
+            vr::M_SHANK => s.shank_mass = domain::M_SHANK.check(x)?,
+            vr::LC_SHANK => s.shank_com = domain::LC_SHANK.check(x)?,
+            vr::L_SHANK => s.shank_length = domain::L_SHANK.check(x)?,
+            vr::J_SHANK => s.shank_inertia = domain::J_SHANK.check(x)?,
             vr::M_THIGH => {
-                self.m_thigh_hat.0 = non_negative("m_thigh", "kg", x)?;
+                self.m_thigh_hat.0 = domain::M_THIGH.check(x)?;
                 s.knee_mass = self.m_thigh_hat.0 + self.m_thigh_hat.1;
             }
             vr::M_HAT => {
-                self.m_thigh_hat.1 = non_negative("m_HAT", "kg", x)?;
+                self.m_thigh_hat.1 = domain::M_HAT.check(x)?;
                 s.knee_mass = self.m_thigh_hat.0 + self.m_thigh_hat.1;
             }
-            vr::G => s.gravity = non_negative("g", "m/s²", x)?,
+            vr::G => s.gravity = domain::G.check(x)?,
             vr::PATH_SHANK_FRACTION => {
-                self.leg.path.shank_fraction = positive("path_shank_fraction", "", x)?
+                self.leg.path.shank_fraction = domain::PATH_SHANK_FRACTION.check(x)?
             }
-            vr::PATH_ANGLE => {
-                if !x.is_finite() {
-                    return Err(format!("path_angle = {x} rad is not finite"));
-                }
-                self.leg.path.set_angle(x);
-            }
+            vr::PATH_ANGLE => self.leg.path.set_angle(domain::PATH_ANGLE.check(x)?),
             vr::PATH_FOOT_FACTOR => {
-                self.leg.path.foot_factor = positive("path_foot_factor", "", x)?
+                self.leg.path.foot_factor = domain::PATH_FOOT_FACTOR.check(x)?
             }
-            vr::THETA1_START => {
-                if !x.is_finite() {
-                    return Err(format!("theta1_start = {x} rad is not finite"));
-                }
-                self.theta1_start = x;
-            }
-            vr::V_KNEE_START => self.v_knee_start = non_negative("v_knee_start", "m/s", x)?,
+            vr::THETA1_START => self.theta1_start = domain::THETA1_START.check(x)?,
+            vr::V_KNEE_START => self.v_knee_start = domain::V_KNEE_START.check(x)?,
             vr::TOLERANCE => {
-                if !(x > 0.0 && x < 1.0) {
-                    return Err(format!("tolerance = {x} must be in (0, 1)"));
-                }
-                self.integrator = Integrator::new(x);
+                self.integrator = Integrator::new(domain::TOLERANCE.check(x)?);
                 self.trials = QuickTrials::default();
             }
             _ => return Err(format!("value reference {r} is not settable")),
@@ -683,12 +679,7 @@ impl Model for FootShank {
                     }
                 }
             }
-            vr::N_LEGS => {
-                if x < 1 {
-                    return Err(format!("n_legs = {x} must be at least 1"));
-                }
-                self.leg.legs = x as f64;
-            }
+            vr::N_LEGS => self.leg.legs = domain::N_LEGS.check(f64::from(x))?,
             _ => return Err(format!("value reference {r} is not an Integer parameter")),
         }
         self.invalidate();
@@ -908,71 +899,23 @@ impl Model for FootShank {
 
     fn read_state(&mut self, r: &mut state::Reader) -> Result<(), String> {
         self.fields(r)?;
-        let s = &self.leg.segments;
-        let p = &self.leg.path;
-        let all = [
-            s.foot_mass,
-            s.foot_com,
-            s.foot_length,
-            s.foot_inertia,
-            s.shank_mass,
-            s.shank_com,
-            s.shank_length,
-            s.shank_inertia,
-            self.m_thigh_hat.0,
-            self.m_thigh_hat.1,
-            s.gravity,
-            p.shank_fraction,
-            p.angle(),
-            p.foot_factor,
-            self.leg.legs,
-            self.theta1_start,
-            self.v_knee_start,
-            self.force,
-            self.force_rate,
-            self.theta1,
-            self.omega1,
-            self.alpha1,
-            self.integrator.tolerance,
-        ];
-        if all.iter().any(|v| !v.is_finite()) {
+        let state = [self.force_rate, self.theta1, self.omega1, self.alpha1];
+        if state.iter().any(|v| !v.is_finite()) {
             return Err("the serialized FMU state holds non-finite values".into());
         }
         let longest_wait = (1 << QuickTrials::MAX_BACKOFF) - 1;
         if self.trials.failures > QuickTrials::MAX_BACKOFF || self.trials.wait > longest_wait {
             return Err("the serialized FMU state holds an impossible integrator schedule".into());
         }
-        // What the setters would refuse, a restored state may not hold either: positive
-        // masses and lengths, path factors, the rest of Table 3 and g not negative, whole
-        // legs, a tolerance in (0, 1), a positive step hint.
-        let positive = [
-            s.foot_mass,
-            s.foot_length,
-            s.shank_mass,
-            s.shank_length,
-            p.shank_fraction,
-            p.foot_factor,
-        ]
-        .iter()
-        .all(|&v| v > 0.0);
-        let non_negative = [
-            s.foot_com,
-            s.foot_inertia,
-            s.shank_com,
-            s.shank_inertia,
-            self.m_thigh_hat.0,
-            self.m_thigh_hat.1,
-            s.gravity,
-            self.v_knee_start,
-        ]
-        .iter()
-        .all(|&v| v >= 0.0);
-        let legs = self.leg.legs >= 1.0
-            && self.leg.legs.fract() == 0.0
-            && self.leg.legs <= i32::MAX as f64;
-        let i = &self.integrator;
-        let integrator = i.tolerance > 0.0 && i.tolerance < 1.0 && i.step_hint > 0.0;
-        if !(positive && non_negative && legs && integrator) {
+        // What the setters would refuse, a restored state may not hold either: each parameter
+        // and input in its declared range, whole legs, a positive step hint.
+        for (range, x) in self.ranged_values() {
+            range.check(x).map_err(|e| {
+                format!("the serialized FMU state holds values no FootShank can have: {e}")
+            })?;
+        }
+        let legs = self.leg.legs.fract() == 0.0 && self.leg.legs <= i32::MAX as f64;
+        if !(legs && self.integrator.step_hint > 0.0) {
             return Err("the serialized FMU state holds values no FootShank can have".into());
         }
         self.leg.segments.knee_mass = self.m_thigh_hat.0 + self.m_thigh_hat.1;

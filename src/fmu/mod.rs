@@ -3,6 +3,7 @@
 use crate::layer::calls::{Interface, Standard};
 use crate::layer::instance::{Instance, LogSink, Model, Slave};
 
+pub mod domain;
 pub mod foot_shank;
 pub mod musculotendon_unit;
 

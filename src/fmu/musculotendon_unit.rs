@@ -1,5 +1,6 @@
 //! `MusculotendonUnit.fmu`: the MT unit of `crate::musculotendon` behind the FMI layer.
 
+use super::domain::Domain;
 use crate::curves::{Curve, ParallelElastic, Tendon};
 use crate::layer::calls::Interface;
 use crate::layer::instance::{first_non_finite_output, Model, StepError};
@@ -7,14 +8,14 @@ use crate::layer::state;
 use crate::layer::variables::ModelInfo;
 use crate::musculotendon::{
     balanced_configuration, configuration, isometric_equilibrium, ActivationDynamics,
-    Configuration, EquilibriumError, Musculotendon, Parameters, MIN_ACTIVATION,
+    Configuration, EquilibriumError, LinearInput, Musculotendon, Parameters, MIN_ACTIVATION,
 };
-use crate::ode::QuickTrials;
+use crate::ode::{Integrator, QuickTrials};
 
 pub mod interface {
     include!(concat!(env!("OUT_DIR"), "/MusculotendonUnit.rs"));
 }
-use interface::{start, vr};
+use interface::{domain, start, vr};
 
 #[derive(Debug, Clone, PartialEq)]
 pub struct MusculotendonUnit {
@@ -88,23 +89,63 @@ fn known_configuration<'a>(
     })
 }
 
-/// The largest `pennation_opt` accepted [rad]: 60°, beyond any muscle's (Zajac 1989 Table 1:
-/// at most about 30°) and where the fibre nears 90° for any short fibre.
-const MAX_OPTIMAL_PENNATION: f64 = std::f64::consts::FRAC_PI_3;
-
-fn in_unit_interval(name: &str, x: f64) -> Result<f64, String> {
-    if (0.0..=1.0).contains(&x) {
-        Ok(x)
-    } else {
-        Err(format!("{name} = {x} must be in [0, 1]"))
-    }
+/// The fields a setter or a step changes before it knows whether the call is accepted:
+/// saved before, put back on refusal, so that a refused call changes nothing.
+#[derive(Debug, Clone, Copy)]
+struct Saved {
+    input: LinearInput,
+    excitation: LinearInput,
+    activation: f64,
+    lambda_ce: f64,
+    lambda_se: f64,
+    work_mt: f64,
+    work_ce: f64,
+    integrator: Integrator,
+    trials: QuickTrials,
+    activation_input: f64,
+    held_activation: f64,
+    energy_at_start: f64,
+    length_given: bool,
+    start_pending: bool,
 }
 
-fn positive(name: &str, unit: &str, x: f64) -> Result<f64, String> {
-    if x.is_finite() && x > 0.0 {
-        Ok(x)
-    } else {
-        Err(format!("{name} = {x} {unit} must be finite and positive"))
+impl Saved {
+    fn of(m: &MusculotendonUnit) -> Saved {
+        let u = &m.unit;
+        Saved {
+            input: u.input,
+            excitation: u.excitation,
+            activation: u.activation,
+            lambda_ce: u.lambda_ce,
+            lambda_se: u.lambda_se,
+            work_mt: u.work_mt,
+            work_ce: u.work_ce,
+            integrator: u.integrator,
+            trials: u.trials,
+            activation_input: m.activation_input,
+            held_activation: m.held_activation,
+            energy_at_start: m.energy_at_start,
+            length_given: m.length_given,
+            start_pending: m.start_pending,
+        }
+    }
+
+    fn restore(self, m: &mut MusculotendonUnit) {
+        let u = &mut m.unit;
+        u.input = self.input;
+        u.excitation = self.excitation;
+        u.activation = self.activation;
+        u.lambda_ce = self.lambda_ce;
+        u.lambda_se = self.lambda_se;
+        u.work_mt = self.work_mt;
+        u.work_ce = self.work_ce;
+        u.integrator = self.integrator;
+        u.trials = self.trials;
+        m.activation_input = self.activation_input;
+        m.held_activation = self.held_activation;
+        m.energy_at_start = self.energy_at_start;
+        m.length_given = self.length_given;
+        m.start_pending = self.start_pending;
     }
 }
 
@@ -115,7 +156,30 @@ impl MusculotendonUnit {
 
     /// Every positive length is accepted: shorter than its slack lengths the unit is slack.
     fn check_length(&self, l: f64) -> Result<f64, String> {
-        positive("l_MT", "m", l)
+        if l.is_finite() && l > 0.0 {
+            Ok(l)
+        } else {
+            Err(format!("l_MT = {l} m must be finite and positive"))
+        }
+    }
+
+    /// Every parameter and input with a declared range as (the range, its value now): what the
+    /// setters check one by one, the FMU-state reader checks all at once. (`l_MT`, whose
+    /// limit is not a fixed range, is checked by [`Self::check_length`].)
+    fn ranged_values(&self) -> [(&'static Domain, f64); 9] {
+        let p = self.params();
+        let t = &self.activation_times;
+        [
+            (&domain::ACTIVATION, self.activation_input),
+            (&domain::F_ISO, p.max_isometric_force),
+            (&domain::L_MOPT, p.optimal_fiber_length),
+            (&domain::L_T0, p.tendon_slack_length),
+            (&domain::V_MAX, p.max_velocity),
+            (&domain::TOLERANCE, self.unit.integrator.tolerance),
+            (&domain::TAU_ACT, t.activation_time),
+            (&domain::TAU_DEACT, t.deactivation_time),
+            (&domain::PENNATION_OPT, p.optimal_pennation),
+        ]
     }
 
     /// The activation the CE starts with: the excitation with activation dynamics (its
@@ -195,7 +259,7 @@ impl MusculotendonUnit {
         t + se + pe
     }
 
-    /// Sets one Real after checking it; on refusal nothing changes.
+    /// Sets one Real after checking it against its declared range; on refusal nothing changes.
     fn assign(&mut self, r: u32, x: f64) -> Result<(), String> {
         // Every arm checks before it assigns, so a refusal changes nothing.
         match r {
@@ -218,42 +282,33 @@ impl MusculotendonUnit {
                 self.length_given = true;
             }
             vr::ACTIVATION => {
-                self.activation_input = in_unit_interval("activation", x)?;
+                self.activation_input = domain::ACTIVATION.check(x)?;
                 if self.unit.activation_dynamics.is_none() {
                     self.unit.activation = x.max(MIN_ACTIVATION);
                 }
             }
             vr::EXCITATION => {
-                let u = in_unit_interval("excitation", x)?;
+                let u = domain::EXCITATION.check(x)?;
                 self.unit.excitation.length = u;
             }
             vr::TAU_ACT => {
-                self.activation_times.activation_time = positive("tau_act", "s", x)?;
+                self.activation_times.activation_time = domain::TAU_ACT.check(x)?;
                 self.sync_activation_dynamics();
             }
             vr::TAU_DEACT => {
-                self.activation_times.deactivation_time = positive("tau_deact", "s", x)?;
+                self.activation_times.deactivation_time = domain::TAU_DEACT.check(x)?;
                 self.sync_activation_dynamics();
             }
+            // At most 60°: beyond any muscle's (Zajac 1989 Table 1: at most about 30°) and where
+            // the fibre nears 90° for any short fibre.
             vr::PENNATION_OPT => {
-                if !(0.0..=MAX_OPTIMAL_PENNATION).contains(&x) {
-                    return Err(format!(
-                        "pennation_opt = {x} rad ({:.4}°) must be in [0, 60°]",
-                        x.to_degrees()
-                    ));
-                }
-                self.unit.params.optimal_pennation = x;
+                self.unit.params.optimal_pennation = domain::PENNATION_OPT.check(x)?
             }
-            vr::F_ISO => self.unit.params.max_isometric_force = positive("F_iso", "N", x)?,
-            vr::L_MOPT => self.unit.params.optimal_fiber_length = positive("l_Mopt", "m", x)?,
-            vr::L_T0 => self.unit.params.tendon_slack_length = positive("l_T0", "m", x)?,
-            vr::V_MAX => self.unit.params.max_velocity = positive("v_max", "1/s", x)?,
-            vr::TOLERANCE => {
-                if !(x > 0.0 && x < 1.0) {
-                    return Err(format!("tolerance = {x} must be in (0, 1)"));
-                }
-                self.unit.set_tolerance(x);
-            }
+            vr::F_ISO => self.unit.params.max_isometric_force = domain::F_ISO.check(x)?,
+            vr::L_MOPT => self.unit.params.optimal_fiber_length = domain::L_MOPT.check(x)?,
+            vr::L_T0 => self.unit.params.tendon_slack_length = domain::L_T0.check(x)?,
+            vr::V_MAX => self.unit.params.max_velocity = domain::V_MAX.check(x)?,
+            vr::TOLERANCE => self.unit.set_tolerance(domain::TOLERANCE.check(x)?),
             _ => return Err(format!("value reference {r} is not settable")),
         }
         if !self.initialized {
@@ -476,17 +531,7 @@ impl Model for MusculotendonUnit {
         let length = self.unit.input.length;
         let jump = r == vr::L_MT && !self.start_pending && x != length;
         let energy_before = if jump { self.stored_energy() } else { 0.0 };
-        let u = &self.unit;
-        let before = (
-            (
-                u.input,
-                u.excitation,
-                u.activation,
-                u.lambda_ce,
-                u.lambda_se,
-            ),
-            (self.length_given, self.start_pending, self.activation_input),
-        );
+        let before = Saved::of(self);
         self.assign(r, x)?;
         // The configuration a step ended with (a master setting the length the step ended
         // at) was checked then.
@@ -508,17 +553,7 @@ impl Model for MusculotendonUnit {
         self.cache = Some(c);
         let bad = first_non_finite_output(self).unwrap_or_default();
         self.cache = None;
-        let u = &mut self.unit;
-        (
-            (
-                u.input,
-                u.excitation,
-                u.activation,
-                u.lambda_ce,
-                u.lambda_se,
-            ),
-            (self.length_given, self.start_pending, self.activation_input),
-        ) = before;
+        before.restore(self);
         let name = interface::INFO
             .variables
             .iter()
@@ -597,12 +632,8 @@ impl Model for MusculotendonUnit {
     }
 
     fn do_step(&mut self, t: f64, h: f64) -> Result<Option<String>, StepError> {
-        let u = &self.unit;
-        let before = (
-            (u.lambda_ce, u.lambda_se, u.integrator, u.trials),
-            (u.activation, u.work_mt, u.work_ce),
-        );
-        let start = known_configuration(&self.cache, &self.known, u);
+        let before = Saved::of(self);
+        let start = known_configuration(&self.cache, &self.known, &self.unit);
         let (report, end) = self.unit.step(t, h, start).map_err(|e| {
             StepError::Discard(if e.fibre_at_90 {
                 format!(
@@ -620,11 +651,7 @@ impl Model for MusculotendonUnit {
             || !work_finite(&self.unit)
             || !self.activation_rate().is_finite()
         {
-            let u = &mut self.unit;
-            (
-                (u.lambda_ce, u.lambda_se, u.integrator, u.trials),
-                (u.activation, u.work_mt, u.work_ce),
-            ) = before;
+            before.restore(self);
             return Err(StepError::Discard(format!(
                 "the step from t = {t} s over {h} s would end with a non-finite output (λ_CE = {}, λ_SE = {}, φ_T = {})",
                 end.lambda_ce, end.lambda_se, end.phi_t
@@ -770,27 +797,17 @@ impl Model for MusculotendonUnit {
         self.cache = None;
         self.known = None;
         let u = &self.unit;
-        let p = &u.params;
         let longest_wait = (1 << QuickTrials::MAX_BACKOFF) - 1;
         if u.trials.failures > QuickTrials::MAX_BACKOFF || u.trials.wait > longest_wait as u32 {
             return Err("the serialized FMU state holds an impossible integrator schedule".into());
         }
         let finite = [
-            p.max_isometric_force,
-            p.optimal_fiber_length,
-            p.tendon_slack_length,
-            p.max_velocity,
             u.activation,
             u.input.length,
             u.input.rate,
             u.lambda_ce,
-            u.integrator.tolerance,
-            self.activation_input,
             u.excitation.length,
             u.excitation.rate,
-            self.activation_times.activation_time,
-            self.activation_times.deactivation_time,
-            p.optimal_pennation,
             u.work_mt,
             u.work_ce,
             self.held_activation,
@@ -798,26 +815,18 @@ impl Model for MusculotendonUnit {
         ]
         .iter()
         .all(|v| v.is_finite());
-        // What the setters would refuse, a restored state may not hold either.
-        let in_unit = |v: f64| v > 0.0 && v < 1.0;
+        // What the setters would refuse, a restored state may not hold either: each parameter
+        // and input in its declared range, and the state the unit keeps in its own.
+        for (range, x) in self.ranged_values() {
+            range.check(x).map_err(|e| {
+                format!("the serialized FMU state holds values no MusculotendonUnit can have: {e}")
+            })?;
+        }
         let settable = (MIN_ACTIVATION..=1.0).contains(&u.activation)
-            && (0.0..=1.0).contains(&self.activation_input)
             && (0.0..=1.0).contains(&self.held_activation)
-            && in_unit(u.integrator.tolerance)
             && u.integrator.step_hint > 0.0
-            && self.activation_times.activation_time > 0.0
-            && self.activation_times.deactivation_time > 0.0
-            && (0.0..=MAX_OPTIMAL_PENNATION).contains(&p.optimal_pennation)
             && (self.initialized || !self.model_exchange);
-        let positive = [
-            p.max_isometric_force,
-            p.optimal_fiber_length,
-            p.tendon_slack_length,
-            p.max_velocity,
-        ]
-        .iter()
-        .all(|&v| v > 0.0);
-        if !finite || !settable || !positive {
+        if !finite || !settable {
             return Err(
                 "the serialized FMU state holds values no MusculotendonUnit can have".into(),
             );

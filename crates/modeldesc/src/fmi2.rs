@@ -84,6 +84,38 @@ pub struct Description {
     /// FMI 3.0's input derivatives: (value reference of the derivative, of its input), from
     /// `<Tool name="dropjump-fmu"><Interface fmi3InputDerivatives="D:I ..."/>`.
     pub input_derivatives: Vec<(u32, u32)>,
+    /// The variables whose `min` (`max`) is an open bound, refused itself: FMI has no
+    /// exclusive bound, so `<Interface exclusiveMin="name …" exclusiveMax="name …"/>` says so.
+    pub exclusive_min: BTreeSet<String>,
+    pub exclusive_max: BTreeSet<String>,
+}
+
+/// One end of a variable's range.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Bound {
+    pub value: f64,
+    /// The bound itself is outside the range (FMI's `min`/`max` are closed; see
+    /// [`Description::exclusive_min`]).
+    pub open: bool,
+}
+
+/// The fixed range of a parameter or input: what the FMU refuses outside it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Domain {
+    pub min: Option<Bound>,
+    pub max: Option<Bound>,
+}
+
+impl Domain {
+    pub fn contains(&self, x: f64) -> bool {
+        let above = self
+            .min
+            .is_none_or(|b| if b.open { x > b.value } else { x >= b.value });
+        let below = self
+            .max
+            .is_none_or(|b| if b.open { x < b.value } else { x <= b.value });
+        x.is_finite() && above && below
+    }
 }
 
 impl Description {
@@ -93,6 +125,28 @@ impl Description {
 
     pub fn var_by_vr(&self, vr: u32) -> Option<&Var> {
         self.vars.iter().find(|v| v.vr == vr)
+    }
+
+    /// The declared range of a variable with a `min` or a `max` (checked by [`check`]).
+    pub fn domain(&self, v: &Var) -> Result<Option<Domain>, String> {
+        let bound = |s: &Option<String>, open: &BTreeSet<String>, what: &str| {
+            s.as_ref()
+                .map(|s| {
+                    let value = s
+                        .parse::<f64>()
+                        .ok()
+                        .filter(|x| x.is_finite())
+                        .ok_or_else(|| format!("{}: {what} {s:?} is not a number", v.name))?;
+                    Ok::<_, String>(Bound {
+                        value,
+                        open: open.contains(&v.name),
+                    })
+                })
+                .transpose()
+        };
+        let min = bound(&v.min, &self.exclusive_min, "min")?;
+        let max = bound(&v.max, &self.exclusive_max, "max")?;
+        Ok((min.is_some() || max.is_some()).then_some(Domain { min, max }))
     }
 }
 
@@ -199,6 +253,18 @@ pub fn parse(text: &str) -> Result<Description, String> {
             (_, "Interface") if in_our_tool => {
                 if let Some(s) = a.get("eventIndicators") {
                     d.event_indicators = list(s, "event indicator")?;
+                }
+                for (key, set) in [
+                    ("exclusiveMin", &mut d.exclusive_min),
+                    ("exclusiveMax", &mut d.exclusive_max),
+                ] {
+                    if let Some(names) = a.get(key) {
+                        for name in names.split_whitespace() {
+                            if !set.insert(name.to_string()) {
+                                return Err(format!("{key}: {name} is named twice"));
+                            }
+                        }
+                    }
                 }
                 if let Some(s) = a.get("fmi3InputDerivatives") {
                     d.input_derivatives = s
@@ -446,6 +512,45 @@ pub fn check(d: &Description) -> Result<(), String> {
             let t = v.declared_type.as_deref().unwrap_or_default();
             if !d.enums.contains_key(t) {
                 fail!("{}: declaredType {t} is not an enumeration type", v.name);
+            }
+        }
+    }
+    for (key, names, end) in [
+        ("exclusiveMin", &d.exclusive_min, "min"),
+        ("exclusiveMax", &d.exclusive_max, "max"),
+    ] {
+        for name in names {
+            let Some(v) = d.var(name) else {
+                fail!("{key}: {name} is not a variable")
+            };
+            let declared = if end == "min" { &v.min } else { &v.max };
+            if declared.is_none() || v.kind != "Real" {
+                fail!("{key}: {name} is not a Real with a {end}");
+            }
+        }
+    }
+    for v in &d.vars {
+        if (v.min.is_some() || v.max.is_some())
+            && !matches!(v.kind.as_str(), "Real" | "Integer" | "Enumeration")
+        {
+            fail!("{}: a {} has no min or max", v.name, v.kind);
+        }
+        let Some(domain) = d.domain(v)? else {
+            continue;
+        };
+        if let (Some(lo), Some(hi)) = (domain.min, domain.max) {
+            if !(lo.value < hi.value || (lo.value == hi.value && !lo.open && !hi.open)) {
+                fail!(
+                    "{}: min {} and max {} leave no value",
+                    v.name,
+                    lo.value,
+                    hi.value
+                );
+            }
+        }
+        if let Some(start) = start_value(v, d)? {
+            if !domain.contains(start) {
+                fail!("{}: start {start} is outside its min and max", v.name);
             }
         }
     }
