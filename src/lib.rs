@@ -17,7 +17,8 @@ pub mod muscle_sets;
 pub mod musculotendon;
 pub mod ode;
 
-/// Which sources this library was built from (a hash of them, `dropjump_modeldesc::source`). Every instance
-/// logs it at instantiation (logEvents), which also keeps it in the shared library, where the
-/// packager looks for it before it packs a library (never one built from other sources).
+/// Which sources this library was built from (a hash of them, `dropjump_modeldesc::source`).
+/// Every instance logs it at instantiation (logEvents), which also keeps it in the shared
+/// library, where the packager looks for it before it packs a library (never one built from
+/// other sources).
 pub const BUILD_ID: &str = env!("DROPJUMP_BUILD_ID");
