@@ -341,8 +341,8 @@ impl FootShank {
         }
     }
 
-    /// Every parameter and input as (its declared range, its value now): what the setters
-    /// check one by one, the FMU-state reader checks all at once.
+    /// Every parameter and input as (its declared range, its value now): the FMU-state reader
+    /// checks them all against the ranges the setters check one by one.
     fn ranged_values(&self) -> [(&'static Domain, f64); 19] {
         let s = &self.leg.segments;
         let p = &self.leg.path;
@@ -1043,5 +1043,20 @@ mod tests {
             passed > 10,
             "the check is not trivially false ({passed} passed)"
         );
+    }
+
+    #[test]
+    fn each_ranged_value_is_its_variable_and_starts_inside_its_range() {
+        let mut m = FootShank::new();
+        for (d, value) in m.ranged_values() {
+            let vr = interface::INFO.by_name(d.name).unwrap().vr;
+            let x = if d.integer {
+                f64::from(m.get_integer(vr))
+            } else {
+                m.get_real(vr)
+            };
+            assert_eq!(value.to_bits(), x.to_bits(), "{}", d.name);
+            assert_eq!(d.check(value), Ok(value), "{}", d.name);
+        }
     }
 }

@@ -163,9 +163,9 @@ impl MusculotendonUnit {
         }
     }
 
-    /// Every parameter and input with a declared range as (the range, its value now): what the
-    /// setters check one by one, the FMU-state reader checks all at once. (`l_MT`, whose
-    /// limit is not a fixed range, is checked by [`Self::check_length`].)
+    /// Every parameter and input with a declared range as (the range, its value now): the
+    /// FMU-state reader checks them all against the ranges the setters check one by one.
+    /// (`l_MT`, whose limit is not a fixed range, is checked by [`Self::check_length`].)
     fn ranged_values(&self) -> [(&'static Domain, f64); 9] {
         let p = self.params();
         let t = &self.activation_times;
@@ -1043,5 +1043,16 @@ mod tests {
         let err = m.set_real(vr::L_MT, 0.40).unwrap_err();
         assert!(err.contains("0.4 m is too long"), "{err}");
         assert_eq!(m, before);
+    }
+
+    #[test]
+    fn each_ranged_value_is_its_variable_and_starts_inside_its_range() {
+        let mut m = MusculotendonUnit::new();
+        for (d, value) in m.ranged_values() {
+            let vr = interface::INFO.by_name(d.name).unwrap().vr;
+            let x = m.get_real(vr);
+            assert_eq!(value.to_bits(), x.to_bits(), "{}", d.name);
+            assert_eq!(d.check(value), Ok(value), "{}", d.name);
+        }
     }
 }
