@@ -24,6 +24,7 @@ pub struct Domain {
 }
 
 impl Domain {
+    #[inline]
     pub fn contains(&self, x: f64) -> bool {
         let above = self
             .min
@@ -35,10 +36,19 @@ impl Domain {
     }
 
     /// `x` if it is in the range, else why not: the name, the value with its unit, the range.
+    /// Inlined, so that a setter's check is the comparisons with the constant bounds.
+    #[inline]
     pub fn check(&self, x: f64) -> Result<f64, String> {
         if self.contains(x) {
-            return Ok(x);
+            Ok(x)
+        } else {
+            Err(self.refusal(x))
         }
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn refusal(&self, x: f64) -> String {
         let mut said = format!("{} = {x}", self.name);
         if !self.unit.is_empty() {
             said = format!("{said} {}", self.unit);
@@ -72,7 +82,7 @@ impl Domain {
                 }
             }
         };
-        Err(format!("{said} {rule}"))
+        format!("{said} {rule}")
     }
 }
 
