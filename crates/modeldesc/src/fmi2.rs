@@ -539,7 +539,8 @@ pub fn check(d: &Description) -> Result<(), String> {
             continue;
         };
         if let (Some(lo), Some(hi)) = (domain.min, domain.max) {
-            if !(lo.value < hi.value || (lo.value == hi.value && !lo.open && !hi.open)) {
+            let empty = lo.value > hi.value || (lo.value == hi.value && (lo.open || hi.open));
+            if empty {
                 fail!(
                     "{}: min {} and max {} leave no value",
                     v.name,
