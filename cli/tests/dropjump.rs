@@ -214,11 +214,14 @@ fn muscle_list_names_every_set_with_its_source() {
         ("gait2392", "gait2392"),
         ("rajagopal2016", "Rajagopal et al. (2016)"),
     ] {
-        let line = text
-            .lines()
-            .find(|l| l.starts_with(name))
+        // The set's row, and its source on the line below.
+        let lines: Vec<&str> = text.lines().collect();
+        let i = lines
+            .iter()
+            .position(|l| l.starts_with(name))
             .unwrap_or_else(|| panic!("{name} missing from {text}"));
-        assert!(line.contains(source), "{line}");
+        let entry = lines[i..(i + 2).min(lines.len())].join(" ");
+        assert!(entry.contains(source), "{entry}");
     }
     assert!(text.contains("25.00"), "gait2392's 25° pennation: {text}");
 }
