@@ -3,13 +3,14 @@
 //!
 //! Physics (`curves`, `musculotendon`, `foot_shank`, `ode`) is plain Rust and knows nothing
 //! of FMI; `layer` is the one FMI layer (state machine, checks, serialized state); `fmu`
-//! binds each model to its model description; `fmi2` and `fmi3` are the thin C ABIs over
-//! the layer, sharing `abi` (the only `unsafe` code).
-mod abi;
+//! binds each model to its model description; `ffi` holds the C ABIs of FMI 2.0
+//! (`ffi::fmi2`) and FMI 3.0 (`ffi::fmi3`) over the layer, the only module allowed `unsafe`.
+#![deny(unsafe_code)]
+
 pub mod coupling;
 pub mod curves;
-pub mod fmi2;
-pub mod fmi3;
+#[allow(unsafe_code)]
+pub mod ffi;
 pub mod fmu;
 pub mod foot_shank;
 pub mod layer;

@@ -1,7 +1,7 @@
 //! The models this library serves, one per model description, chosen by GUID.
 
 use crate::layer::calls::{Interface, Standard};
-use crate::layer::instance::{Instance, LogSink, Model, Slave};
+use crate::layer::instance::{Component, Instance, LogSink, Model};
 
 pub mod foot_shank;
 pub mod musculotendon_unit;
@@ -22,7 +22,7 @@ pub fn instantiate(
     logging_on: bool,
     interface: Interface,
     standard: Standard,
-) -> Result<Box<dyn Slave>, LogSink> {
+) -> Result<Box<dyn Component>, LogSink> {
     if guid == MusculotendonUnit::info().guid {
         Ok(Box::new(Instance::<MusculotendonUnit>::new(
             sink, logging_on, interface, standard,

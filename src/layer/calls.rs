@@ -80,6 +80,9 @@ macro_rules! calls {
         pub enum Call { $($call),* }
 
         impl Call {
+            /// Every call, in declaration order (`Call::X as usize` is its index).
+            pub const ALL: &'static [Call] = &[$(Call::$call),*];
+
             /// The C function's name in `standard` ("" where that standard has none).
             pub const fn name(self, standard: Standard) -> &'static str {
                 match (self, standard) {

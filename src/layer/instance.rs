@@ -1,5 +1,5 @@
 //! The one home of the FMI state machine and its argument checks, for FMI 2.0 and 3.0,
-//! co-simulation and model exchange. Safe Rust: the C ABIs live in `fmi2/` and `fmi3/`.
+//! co-simulation and model exchange. Safe Rust: the C ABIs live in `crate::ffi`.
 //! The layer knows nothing of muscles; a model is anything that implements [`Model`].
 
 use super::calls::{Call, Interface, Standard};
@@ -155,14 +155,18 @@ struct Logger {
 }
 
 impl Logger {
-    fn log(&mut self, status: Status, category: usize, message: &str) {
-        // Problems always (FMI 2.0); events and traces only when asked for.
+    /// Problems always (FMI 2.0); events and traces only when asked for.
+    fn logs(&self, status: Status, category: usize) -> bool {
         let always = self.problems_always
             && matches!(
                 status,
                 Status::Warning | Status::Discard | Status::Error | Status::Fatal
             );
-        if always || self.enabled[category] || self.enabled[5] {
+        always || self.enabled[category] || self.enabled[5]
+    }
+
+    fn log(&mut self, status: Status, category: usize, message: &str) {
+        if self.logs(status, category) {
             (self.sink)(status, CATEGORIES[category], message);
         }
     }
@@ -227,9 +231,11 @@ pub struct Instance<M: Model> {
 }
 
 /// An instance with its model type erased, so one library serves every model.
-pub trait Slave: Send {
+pub trait Component: Send {
     fn interface(&self) -> Interface;
     fn standard(&self) -> Standard;
+    /// Whether an error is logged now (FMI 3.0: only with its category on).
+    fn logs_errors(&self) -> bool;
     fn set_debug_logging(&mut self, on: bool, categories: &[&str]) -> Status;
     /// fmi2SetupExperiment; FMI 3.0 passes the same with fmi3EnterInitializationMode.
     fn setup_experiment(&mut self, tolerance: Option<f64>, start: f64, stop: Option<f64>)
@@ -703,13 +709,17 @@ impl<M: Model> Instance<M> {
     }
 }
 
-impl<M: Model> Slave for Instance<M> {
+impl<M: Model> Component for Instance<M> {
     fn interface(&self) -> Interface {
         self.interface
     }
 
     fn standard(&self) -> Standard {
         self.standard
+    }
+
+    fn logs_errors(&self) -> bool {
+        self.logger.logs(Status::Error, category_of(Status::Error))
     }
 
     fn set_debug_logging(&mut self, on: bool, categories: &[&str]) -> Status {

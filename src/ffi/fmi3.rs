@@ -1,13 +1,13 @@
 //! The C ABI of FMI 3.0, co-simulation and model exchange, over the one FMI layer.
 //!
-//! Every export turns raw pointers into checked slices and forwards to the safe [`Slave`]
-//! behind the instance (found through `abi`'s registry, panics caught there). The models
+//! Every export turns raw pointers into checked slices and forwards to the safe [`Component`]
+//! behind the instance (found through the registry of `ffi`, panics caught there). The models
 //! have Float64, Int32, Enumeration (Int64) and Boolean variables; the getters and setters
 //! of the other types check the state and refuse any value reference.
 
-use crate::abi::{self, c_str, null_arg, slice, slice_mut};
+use super::{self as ffi, c_str, null_arg, slice, slice_mut};
 use crate::layer::calls::{Call, Interface, Standard};
-use crate::layer::instance::{Slave, Status};
+use crate::layer::instance::{Component, Status};
 use std::ffi::{c_char, c_void, CString};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
@@ -40,9 +40,10 @@ struct MasterLogger {
     environment: *mut c_void,
 }
 
-// SAFETY: the FMI 3.0 standard lets the master call an instance from any one thread at a
-// time; the environment pointer is only handed back to the master's own logger.
+// SAFETY: as for FMI 2.0's (`super::fmi2`): the environment pointer is only handed back to
+// the master's own logger.
 unsafe impl Send for MasterLogger {}
+unsafe impl Sync for MasterLogger {}
 
 impl MasterLogger {
     fn log(&self, status: Status, category: &str, message: &str) {
@@ -61,14 +62,14 @@ impl MasterLogger {
     }
 }
 
-/// Runs `f` on the FMI 3.0 slave behind `c` (see [`abi::with`]).
-fn with(c: Fmi3Instance, call: Call, f: impl FnOnce(&mut dyn Slave) -> Status) -> Fmi3Status {
-    abi::with(c, Standard::Fmi3, call, f) as Fmi3Status
+/// Runs `f` on the FMI 3.0 component behind `c` (see [`ffi::with`]).
+fn with(c: Fmi3Instance, call: Call, f: impl FnOnce(&mut dyn Component) -> Status) -> Fmi3Status {
+    ffi::with(c, Standard::Fmi3, call, f) as Fmi3Status
 }
 
 /// FMI 3.0 passes the number of values beside the number of value references; for the
 /// scalar variables of these models they are the same.
-fn scalar_counts(s: &mut dyn Slave, call: Call, nvr: usize, n_values: usize) -> Result<(), Status> {
+fn scalar_counts(s: &mut dyn Component, call: Call, nvr: usize, n_values: usize) -> Result<(), Status> {
     if nvr == n_values {
         Ok(())
     } else {
@@ -84,7 +85,7 @@ fn scalar_counts(s: &mut dyn Slave, call: Call, nvr: usize, n_values: usize) -> 
 /// # Safety
 /// `vr` and `values` as the FMI 3.0 standard defines them.
 unsafe fn values_out<'a, T>(
-    s: &mut dyn Slave,
+    s: &mut dyn Component,
     call: Call,
     (vr, nvr): (*const Fmi3ValueReference, usize),
     (values, n_values): (*mut T, usize),
@@ -101,7 +102,7 @@ unsafe fn values_out<'a, T>(
 /// # Safety
 /// `vr` and `values` as the FMI 3.0 standard defines them.
 unsafe fn values_in<'a, T>(
-    s: &mut dyn Slave,
+    s: &mut dyn Component,
     call: Call,
     (vr, nvr): (*const Fmi3ValueReference, usize),
     (values, n_values): (*const T, usize),
@@ -167,13 +168,17 @@ unsafe fn instantiate(
         let Some(token) = (unsafe { c_str(token) }) else {
             return refuse("instantiationToken is NULL".into());
         };
+        let logger = std::sync::Arc::new(logger);
+        let shared = logger.clone();
+        let refusal_log: ffi::RefusalLog =
+            Box::new(move |status, category, message| shared.log(status, category, message));
         let sink = Box::new(move |status: Status, category: &str, message: &str| {
             logger.log(status, category, message)
         });
         match crate::fmu::instantiate(token, sink, logging_on != 0, interface, Standard::Fmi3) {
-            Ok(mut slave) => {
-                slave.allow_early_return(cs.is_some_and(|o| o.early_return_allowed));
-                abi::register(abi::Component { slave })
+            Ok(mut component) => {
+                component.allow_early_return(cs.is_some_and(|o| o.early_return_allowed));
+                ffi::register(component, refusal_log)
             }
             Err(mut sink) => {
                 let known = crate::fmu::guids().join(", ");
@@ -287,7 +292,7 @@ pub unsafe extern "C" fn fmi3InstantiateScheduledExecution(
 /// `c` from an fmi3Instantiate function, or NULL.
 #[no_mangle]
 pub unsafe extern "C" fn fmi3FreeInstance(c: Fmi3Instance) {
-    let _ = catch_unwind(AssertUnwindSafe(|| abi::unregister(c)));
+    let _ = catch_unwind(AssertUnwindSafe(|| ffi::unregister(c)));
 }
 
 /// # Safety
@@ -840,32 +845,32 @@ pub unsafe extern "C" fn fmi3CompletedIntegratorStep(
     terminate_simulation: *mut Fmi3Boolean,
 ) -> Fmi3Status {
     unsafe {
-        abi::completed_integrator_step(c, Standard::Fmi3, enter_event_mode, terminate_simulation)
+        ffi::completed_integrator_step(c, Standard::Fmi3, enter_event_mode, terminate_simulation)
             as Fmi3Status
     }
 }
 
-// --- FMU states (the same calls as FMI 2.0's, in `abi`) ---------------------------------
+// --- FMU states (the same calls as FMI 2.0's, in `ffi`) ---------------------------------
 
 /// # Safety
 /// `state` writable; it receives a state this library owns until fmi3FreeFMUState.
 #[no_mangle]
 pub unsafe extern "C" fn fmi3GetFMUState(c: Fmi3Instance, state: *mut Fmi3FmuState) -> Fmi3Status {
-    unsafe { abi::get_fmu_state(c, Standard::Fmi3, state) as Fmi3Status }
+    unsafe { ffi::get_fmu_state(c, Standard::Fmi3, state) as Fmi3Status }
 }
 
 /// # Safety
 /// `state` from this library.
 #[no_mangle]
 pub unsafe extern "C" fn fmi3SetFMUState(c: Fmi3Instance, state: Fmi3FmuState) -> Fmi3Status {
-    abi::set_fmu_state(c, Standard::Fmi3, state) as Fmi3Status
+    ffi::set_fmu_state(c, Standard::Fmi3, state) as Fmi3Status
 }
 
 /// # Safety
 /// `state` points to a state of this library, or to NULL.
 #[no_mangle]
 pub unsafe extern "C" fn fmi3FreeFMUState(c: Fmi3Instance, state: *mut Fmi3FmuState) -> Fmi3Status {
-    unsafe { abi::free_fmu_state(c, Standard::Fmi3, state) as Fmi3Status }
+    unsafe { ffi::free_fmu_state(c, Standard::Fmi3, state) as Fmi3Status }
 }
 
 /// # Safety
@@ -876,7 +881,7 @@ pub unsafe extern "C" fn fmi3SerializedFMUStateSize(
     state: Fmi3FmuState,
     size: *mut usize,
 ) -> Fmi3Status {
-    unsafe { abi::serialized_size(c, Standard::Fmi3, state, size) as Fmi3Status }
+    unsafe { ffi::serialized_size(c, Standard::Fmi3, state, size) as Fmi3Status }
 }
 
 /// # Safety
@@ -888,7 +893,7 @@ pub unsafe extern "C" fn fmi3SerializeFMUState(
     bytes: *mut u8,
     size: usize,
 ) -> Fmi3Status {
-    unsafe { abi::serialize(c, Standard::Fmi3, state, bytes, size) as Fmi3Status }
+    unsafe { ffi::serialize(c, Standard::Fmi3, state, bytes, size) as Fmi3Status }
 }
 
 /// # Safety
@@ -900,5 +905,5 @@ pub unsafe extern "C" fn fmi3DeserializeFMUState(
     size: usize,
     state: *mut Fmi3FmuState,
 ) -> Fmi3Status {
-    unsafe { abi::deserialize(c, Standard::Fmi3, bytes, size, state) as Fmi3Status }
+    unsafe { ffi::deserialize(c, Standard::Fmi3, bytes, size, state) as Fmi3Status }
 }

@@ -1,11 +1,11 @@
 //! The C ABI of FMI 2.0, co-simulation and model exchange, over the one FMI layer.
 //!
-//! Every export turns raw pointers into checked slices and forwards to the safe [`Slave`]
-//! behind the component (found through `abi`'s registry, panics caught there).
+//! Every export turns raw pointers into checked slices and forwards to the safe [`Component`]
+//! behind the component (found through the registry of `ffi`, panics caught there).
 
-use crate::abi::{self, c_str, null_arg, slice, slice_mut};
+use super::{self as ffi, c_str, null_arg, slice, slice_mut};
 use crate::layer::calls::{Call, Interface, Standard};
-use crate::layer::instance::{Slave, Status};
+use crate::layer::instance::{Component, Status};
 use std::ffi::{c_char, c_int, c_uint, c_void, CString};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
@@ -50,9 +50,13 @@ struct MasterLogger {
     name: CString,
 }
 
-// SAFETY: the FMI 2.0 standard lets the master call an instance from any one thread at a
-// time; the environment pointer is only handed back to the master's own logger.
+// SAFETY: the environment pointer is only handed back to the master's own logger, never
+// read by us. An instance logs from the thread that calls it; a refused call logs from its
+// own thread, which may run beside another thread's call only where the master calls one
+// instance from two threads at once (then it is told so), or two instances sharing a logger
+// (which the standard allows, so such a logger is the master's to make thread-safe).
 unsafe impl Send for MasterLogger {}
+unsafe impl Sync for MasterLogger {}
 
 impl MasterLogger {
     fn log(&self, status: Status, category: &str, message: &str) {
@@ -74,9 +78,9 @@ impl MasterLogger {
     }
 }
 
-/// Runs `f` on the FMI 2.0 slave behind `c` (see [`abi::with`]).
-fn with(c: Fmi2Component, call: Call, f: impl FnOnce(&mut dyn Slave) -> Status) -> Fmi2Status {
-    abi::with(c, Standard::Fmi2, call, f) as Fmi2Status
+/// Runs `f` on the FMI 2.0 component behind `c` (see [`ffi::with`]).
+fn with(c: Fmi2Component, call: Call, f: impl FnOnce(&mut dyn Component) -> Status) -> Fmi2Status {
+    ffi::with(c, Standard::Fmi2, call, f) as Fmi2Status
 }
 
 #[no_mangle]
@@ -136,11 +140,15 @@ pub unsafe extern "C" fn fmi2Instantiate(
         let Some(guid) = (unsafe { c_str(fmu_guid) }) else {
             return refuse("fmuGUID is NULL".into());
         };
+        let logger = std::sync::Arc::new(logger);
+        let shared = logger.clone();
+        let refusal_log: ffi::RefusalLog =
+            Box::new(move |status, category, message| shared.log(status, category, message));
         let sink = Box::new(move |status: Status, category: &str, message: &str| {
             logger.log(status, category, message)
         });
         match crate::fmu::instantiate(guid, sink, logging_on != 0, interface, Standard::Fmi2) {
-            Ok(slave) => abi::register(abi::Component { slave }),
+            Ok(component) => ffi::register(component, refusal_log),
             Err(mut sink) => {
                 let known = crate::fmu::guids().join(", ");
                 sink(
@@ -161,7 +169,7 @@ pub unsafe extern "C" fn fmi2Instantiate(
 /// `c` from fmi2Instantiate, or NULL.
 #[no_mangle]
 pub unsafe extern "C" fn fmi2FreeInstance(c: Fmi2Component) {
-    let _ = catch_unwind(AssertUnwindSafe(|| abi::unregister(c)));
+    let _ = catch_unwind(AssertUnwindSafe(|| ffi::unregister(c)));
 }
 
 /// # Safety
@@ -294,7 +302,7 @@ trait IntegerCalls {
     fn set_integer_of(&mut self, vr: &[u32], values: &[i32]) -> Status;
 }
 
-impl IntegerCalls for dyn Slave + '_ {
+impl IntegerCalls for dyn Component + '_ {
     fn get_integer_of(&mut self, vr: &[u32], out: &mut [i32]) -> Status {
         self.get_integer(Call::GetInteger, vr, out)
     }
@@ -570,25 +578,25 @@ pub unsafe extern "C" fn fmi2CompletedIntegratorStep(
     terminate_simulation: *mut Fmi2Boolean,
 ) -> Fmi2Status {
     unsafe {
-        abi::completed_integrator_step(c, Standard::Fmi2, enter_event_mode, terminate_simulation)
+        ffi::completed_integrator_step(c, Standard::Fmi2, enter_event_mode, terminate_simulation)
             as Fmi2Status
     }
 }
 
-// --- FMU states (the same calls as FMI 3.0's, in `abi`) ---------------------------------
+// --- FMU states (the same calls as FMI 3.0's, in `ffi`) ---------------------------------
 
 /// # Safety
 /// `state` writable; it receives a state this library owns until fmi2FreeFMUstate.
 #[no_mangle]
 pub unsafe extern "C" fn fmi2GetFMUstate(c: Fmi2Component, state: *mut Fmi2FmuState) -> Fmi2Status {
-    unsafe { abi::get_fmu_state(c, Standard::Fmi2, state) as Fmi2Status }
+    unsafe { ffi::get_fmu_state(c, Standard::Fmi2, state) as Fmi2Status }
 }
 
 /// # Safety
 /// `state` from fmi2GetFMUstate or fmi2DeSerializeFMUstate of this library.
 #[no_mangle]
 pub unsafe extern "C" fn fmi2SetFMUstate(c: Fmi2Component, state: Fmi2FmuState) -> Fmi2Status {
-    abi::set_fmu_state(c, Standard::Fmi2, state) as Fmi2Status
+    ffi::set_fmu_state(c, Standard::Fmi2, state) as Fmi2Status
 }
 
 /// # Safety
@@ -598,7 +606,7 @@ pub unsafe extern "C" fn fmi2FreeFMUstate(
     c: Fmi2Component,
     state: *mut Fmi2FmuState,
 ) -> Fmi2Status {
-    unsafe { abi::free_fmu_state(c, Standard::Fmi2, state) as Fmi2Status }
+    unsafe { ffi::free_fmu_state(c, Standard::Fmi2, state) as Fmi2Status }
 }
 
 /// # Safety
@@ -609,7 +617,7 @@ pub unsafe extern "C" fn fmi2SerializedFMUstateSize(
     state: Fmi2FmuState,
     size: *mut usize,
 ) -> Fmi2Status {
-    unsafe { abi::serialized_size(c, Standard::Fmi2, state, size) as Fmi2Status }
+    unsafe { ffi::serialized_size(c, Standard::Fmi2, state, size) as Fmi2Status }
 }
 
 /// # Safety
@@ -621,7 +629,7 @@ pub unsafe extern "C" fn fmi2SerializeFMUstate(
     bytes: *mut c_char,
     size: usize,
 ) -> Fmi2Status {
-    unsafe { abi::serialize(c, Standard::Fmi2, state, bytes as *mut u8, size) as Fmi2Status }
+    unsafe { ffi::serialize(c, Standard::Fmi2, state, bytes as *mut u8, size) as Fmi2Status }
 }
 
 /// # Safety
@@ -633,7 +641,7 @@ pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
     size: usize,
     state: *mut Fmi2FmuState,
 ) -> Fmi2Status {
-    unsafe { abi::deserialize(c, Standard::Fmi2, bytes as *const u8, size, state) as Fmi2Status }
+    unsafe { ffi::deserialize(c, Standard::Fmi2, bytes as *const u8, size, state) as Fmi2Status }
 }
 
 /// # Safety

@@ -1,40 +1,87 @@
-//! What the FMI 2.0 and FMI 3.0 C ABIs share: the registries of live components and FMU
-//! states, checked C strings and arrays, and running a call on a component with its panics
-//! caught. With `fmi2::ffi` and `fmi3::ffi` the only `unsafe` code of the library.
+//! The C ABIs of FMI 2.0 (`fmi2`) and FMI 3.0 (`fmi3`) over the one FMI layer, and what
+//! they share: the registries of live components and FMU states, checked C strings and
+//! arrays, and running a call on a component with its panics caught. The only `unsafe` code
+//! of the library.
 //!
 //! A master holds opaque handles, never addresses of ours: a component or FMU state handle
 //! is looked up in a registry before anything behind it is touched, so a freed, foreign or
 //! made-up handle is refused instead of read (as a freed component's memory would be).
+//!
+//! A component is borrowed by one call at a time. A second call while one runs (from the
+//! master's logger, which the running call is calling, or from another thread, which the
+//! standards forbid) is refused with fmi2Error/fmi3Error, and one message to the logger
+//! that names it; a refusal that comes while that message is being logged logs nothing, so
+//! a logger that calls back on every message does not recurse. Freeing a component while a
+//! call runs on it is deferred: the running call completes and returns its own status, and
+//! the component is freed as it returns (fmi2FreeInstance and fmi3FreeInstance return
+//! nothing to refuse with).
+
+pub mod fmi2;
+pub mod fmi3;
 
 use crate::layer::calls::{Call, Standard};
-use crate::layer::instance::{Slave, Status};
+use crate::layer::instance::{Component, Status};
 use std::any::Any;
+use std::cell::UnsafeCell;
 use std::ffi::{c_char, c_void, CStr};
 use std::panic::{catch_unwind, AssertUnwindSafe};
-use std::sync::atomic::{AtomicPtr, AtomicU32, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicPtr, AtomicU16, AtomicU64, Ordering};
 use std::sync::Mutex;
 
 pub type Handle = *mut c_void;
 
-/// A live instance.
-pub struct Component {
-    pub slave: Box<dyn Slave>,
+/// The master's logger, callable from any thread by shared reference: how a refused
+/// reentrant or concurrent call reports itself while the instance's own logger is in use.
+pub type RefusalLog = Box<dyn Fn(Status, &str, &str) + Send + Sync>;
+
+/// A live instance, with what a refused call may read while another call borrows it.
+struct Entry {
+    /// Borrowed mutably by the one call that holds the slot busy, never otherwise.
+    component: UnsafeCell<Box<dyn Component>>,
+    standard: Standard,
+    refusal_log: RefusalLog,
+    /// Whether the instance logs errors now (FMI 3.0 logs nothing with logging off), as its
+    /// last fmi*SetDebugLogging left it.
+    logs_errors: AtomicBool,
+    /// A refusal is being logged: a further one logs nothing.
+    logging_refusal: AtomicBool,
+    /// The call that holds the slot busy (an index into `Call::ALL`), for the refusal.
+    running: AtomicU16,
 }
+
+// SAFETY: `component` is only reached through a `Borrow`, which holds the slot's busy bit,
+// so by one thread at a time; every other field is immutable or atomic.
+unsafe impl Sync for Entry {}
 
 // --- The component registry ------------------------------------------------------------
 //
-// A slab of slots, found without a lock: a handle is (generation << 32) | (slot + 1), and a
-// slot's generation moves on when its component is freed, so an old handle no longer
-// matches. Slots live in chunks that are allocated once and never freed; only instantiation
-// and freeing take the lock (for the free list). Lookups are two atomic loads, so the
-// registry costs a step nothing measurable.
+// A slab of slots, found without a lock: a handle is (generation << 32) | (slot + 1). A
+// slot's word holds its generation and its borrow state together, so one compare-and-swap
+// checks that a handle is live and borrows its component; the generation moves on when the
+// component is freed, so an old handle no longer matches. Slots live in chunks that are
+// allocated once and never freed; only instantiation and freeing take the lock (for the
+// free list).
 
 const CHUNK: usize = 1024;
 const CHUNKS: usize = 1024;
 
+/// Low bits of a slot's word: a call borrows the component.
+const BUSY: u64 = 1;
+/// A free came while the component was in use; whoever ends the last use frees it.
+const FREE_PENDING: u64 = 2;
+/// The component is being freed.
+const FREEING: u64 = 4;
+/// One refused call is reading the entry (to log its refusal); a count from this bit up.
+const READER: u64 = 8;
+const READERS: u64 = 0xffff_fff8;
+
 struct Slot {
-    generation: AtomicU32,
-    component: AtomicPtr<Component>,
+    word: AtomicU64,
+    entry: AtomicPtr<Entry>,
+}
+
+fn generation_of(word: u64) -> u32 {
+    (word >> 32) as u32
 }
 
 type Chunk = [Slot; CHUNK];
@@ -69,8 +116,17 @@ fn split(handle: Handle) -> Option<(u32, u32)> {
     Some((index.checked_sub(1)?, generation))
 }
 
-/// Registers a new component; NULL if the table is full (a million live instances).
-pub fn register(component: Component) -> Handle {
+/// Registers a new component, which logs its refused calls through `refusal_log`; NULL if
+/// the table is full (a million live instances).
+pub fn register(component: Box<dyn Component>, refusal_log: RefusalLog) -> Handle {
+    let entry = Entry {
+        standard: component.standard(),
+        logs_errors: AtomicBool::new(component.logs_errors()),
+        component: UnsafeCell::new(component),
+        refusal_log,
+        logging_refusal: AtomicBool::new(false),
+        running: AtomicU16::new(0),
+    };
     let mut list = free_list();
     let index = match list.free.pop() {
         Some(i) => i,
@@ -82,8 +138,8 @@ pub fn register(component: Component) -> Handle {
             let c = i as usize / CHUNK;
             if TABLE[c].load(Ordering::Acquire).is_null() {
                 let chunk: Box<Chunk> = Box::new(std::array::from_fn(|_| Slot {
-                    generation: AtomicU32::new(1),
-                    component: AtomicPtr::new(std::ptr::null_mut()),
+                    word: AtomicU64::new(1 << 32),
+                    entry: AtomicPtr::new(std::ptr::null_mut()),
                 }));
                 TABLE[c].store(Box::into_raw(chunk), Ordering::Release);
             }
@@ -92,84 +148,242 @@ pub fn register(component: Component) -> Handle {
         }
     };
     let s = slot(index).expect("the chunk was made above");
-    s.component
-        .store(Box::into_raw(Box::new(component)), Ordering::Release);
-    let generation = s.generation.load(Ordering::Acquire);
+    s.entry.store(Box::into_raw(Box::new(entry)), Ordering::Release);
+    let generation = generation_of(s.word.load(Ordering::Acquire));
     (((generation as u64) << 32) | (index as u64 + 1)) as usize as Handle
 }
 
-/// The live component behind `handle`, if it is one.
-fn lookup(handle: Handle) -> Option<&'static mut Component> {
-    let (index, generation) = split(handle)?;
-    let s = slot(index)?;
-    if s.generation.load(Ordering::Acquire) != generation {
-        return None;
-    }
-    let component = s.component.load(Ordering::Acquire);
-    // Still the same generation after the load: the pointer is the handle's component, not
-    // one a concurrent free and instantiation put there in between.
-    if s.generation.load(Ordering::Acquire) != generation {
-        return None;
-    }
-    // SAFETY: the slot's generation matched before and after the load, so its component is
-    // live: made by `register` and not yet freed. The standard lets only one thread at a
-    // time call an instance.
-    unsafe { component.as_mut() }
+/// Why a handle gives no component.
+enum Refused {
+    /// Not a live component (NULL, made up, freed or being freed).
+    NotLive,
+    /// Live, but another call holds it.
+    Busy(Reader),
 }
 
-/// Frees the component behind `handle` and the FMU states it made; false if it is none.
-pub fn unregister(handle: Handle) -> bool {
-    let Some((index, generation)) = split(handle) else {
-        return false;
-    };
-    let mut list = free_list();
-    let Some(s) = slot(index) else { return false };
-    if s.generation.load(Ordering::Acquire) != generation {
-        return false;
-    }
-    // Wrapping past u32::MAX reuses old generations only after 4 billion frees of one slot.
-    s.generation
-        .store(generation.wrapping_add(1).max(1), Ordering::Release);
-    let component = s.component.swap(std::ptr::null_mut(), Ordering::AcqRel);
-    list.free.push(index);
-    drop(list);
-    if !component.is_null() {
-        // SAFETY: made by Box::into_raw in `register`, taken out of the slot above, once.
-        drop(unsafe { Box::from_raw(component) });
-    }
-    free_states_of(handle);
-    true
+/// The one call's exclusive borrow of a component; released on drop, also on unwinding,
+/// and the component freed then if a free came meanwhile.
+struct Borrow {
+    slot: &'static Slot,
+    index: u32,
+    generation: u32,
+    entry: &'static Entry,
 }
 
-/// Runs `f` on the slave behind `handle`, catching panics; NULL, foreign or freed handles and
-/// instances of the other standard get `error` without anything being touched.
-pub fn with(
-    handle: Handle,
-    standard: Standard,
-    call: Call,
-    f: impl FnOnce(&mut dyn Slave) -> Status,
-) -> Status {
-    let Some(component) = lookup(handle) else {
-        return Status::Error;
-    };
-    let slave = &mut *component.slave;
-    if slave.standard() != standard {
-        return slave.refuse_as(
-            call.name(standard),
-            "the instance was made by the other FMI version's instantiate function",
-        );
-    }
-    match catch_unwind(AssertUnwindSafe(|| f(&mut *slave))) {
-        Ok(status) => status,
-        Err(_) => {
-            let _ = catch_unwind(AssertUnwindSafe(|| slave.poison(call)));
-            Status::Error
+/// A refused call's shared look at an entry, which keeps it from being freed meanwhile.
+struct Reader {
+    slot: &'static Slot,
+    index: u32,
+    generation: u32,
+    entry: &'static Entry,
+}
+
+fn borrow(handle: Handle, call: Call) -> Result<Borrow, Refused> {
+    let (index, generation) = split(handle).ok_or(Refused::NotLive)?;
+    let s = slot(index).ok_or(Refused::NotLive)?;
+    let mut word = s.word.load(Ordering::Acquire);
+    loop {
+        if generation_of(word) != generation || word & (FREE_PENDING | FREEING) != 0 {
+            return Err(Refused::NotLive);
+        }
+        let (next, busy) = if word & BUSY == 0 {
+            (word | BUSY, false)
+        } else if word & READERS == READERS {
+            return Err(Refused::NotLive);
+        } else {
+            (word + READER, true)
+        };
+        match s
+            .word
+            .compare_exchange_weak(word, next, Ordering::AcqRel, Ordering::Acquire)
+        {
+            Ok(_) => {
+                let entry = s.entry.load(Ordering::Acquire);
+                // SAFETY: the generation matched and the slot is neither freed nor being
+                // freed, and the busy bit or the reader count now keeps it so: the entry is
+                // the live one `register` made.
+                let Some(entry) = (unsafe { entry.as_ref() }) else {
+                    // A made-up handle of a slot `register` is filling: give it back.
+                    release(s, index, generation, if busy { READER } else { BUSY });
+                    return Err(Refused::NotLive);
+                };
+                if busy {
+                    return Err(Refused::Busy(Reader {
+                        slot: s,
+                        index,
+                        generation,
+                        entry,
+                    }));
+                }
+                entry.running.store(call as u16, Ordering::Relaxed);
+                return Ok(Borrow {
+                    slot: s,
+                    index,
+                    generation,
+                    entry,
+                });
+            }
+            Err(now) => word = now,
         }
     }
 }
 
+impl Borrow {
+    fn component(&mut self) -> &mut dyn Component {
+        // SAFETY: the busy bit is this borrow's until it drops, so no other reference to the
+        // component exists (see `Entry`).
+        unsafe { &mut **self.entry.component.get() }
+    }
+}
+
+impl Drop for Borrow {
+    fn drop(&mut self) {
+        release(self.slot, self.index, self.generation, BUSY);
+    }
+}
+
+impl Drop for Reader {
+    fn drop(&mut self) {
+        release(self.slot, self.index, self.generation, READER);
+    }
+}
+
+/// Ends a use (`BUSY` or one `READER`) of the slot; the last use frees a pending free.
+fn release(s: &'static Slot, index: u32, generation: u32, used: u64) {
+    let mut word = s.word.load(Ordering::Acquire);
+    loop {
+        let rest = word - used;
+        let last = rest & (BUSY | READERS) == 0;
+        let (next, free) = if rest & FREE_PENDING != 0 && last {
+            ((rest & !FREE_PENDING) | FREEING, true)
+        } else {
+            (rest, false)
+        };
+        match s
+            .word
+            .compare_exchange_weak(word, next, Ordering::AcqRel, Ordering::Acquire)
+        {
+            Ok(_) => {
+                if free {
+                    free_slot(s, index, generation);
+                }
+                return;
+            }
+            Err(now) => word = now,
+        }
+    }
+}
+
+/// Frees the component of a slot in state FREEING, and the FMU states it made, and opens
+/// the slot to the next instance.
+fn free_slot(s: &'static Slot, index: u32, generation: u32) {
+    let entry = s.entry.swap(std::ptr::null_mut(), Ordering::AcqRel);
+    // Wrapping past u32::MAX reuses old generations only after 4 billion frees of one slot.
+    let next = generation.wrapping_add(1).max(1);
+    s.word.store((next as u64) << 32, Ordering::Release);
+    if !entry.is_null() {
+        // SAFETY: made by Box::into_raw in `register`, taken out of the slot above, once; no
+        // borrow or reader holds it (the FREEING state was entered with none).
+        let _ = catch_unwind(AssertUnwindSafe(|| drop(unsafe { Box::from_raw(entry) })));
+    }
+    free_states_of(((generation as u64) << 32 | (index as u64 + 1)) as usize as Handle);
+    free_list().free.push(index);
+}
+
+/// Frees the component behind `handle` and the FMU states it made (later, if a call is
+/// using it: see the module's documentation); false if it is none.
+pub fn unregister(handle: Handle) -> bool {
+    let Some((index, generation)) = split(handle) else {
+        return false;
+    };
+    let Some(s) = slot(index) else { return false };
+    let mut word = s.word.load(Ordering::Acquire);
+    loop {
+        if generation_of(word) != generation || word & (FREE_PENDING | FREEING) != 0 {
+            return false;
+        }
+        let in_use = word & (BUSY | READERS) != 0;
+        let next = if in_use {
+            word | FREE_PENDING
+        } else {
+            word | FREEING
+        };
+        match s
+            .word
+            .compare_exchange_weak(word, next, Ordering::AcqRel, Ordering::Acquire)
+        {
+            Ok(_) => {
+                if !in_use {
+                    free_slot(s, index, generation);
+                }
+                return true;
+            }
+            Err(now) => word = now,
+        }
+    }
+}
+
+/// Runs `f` on the component behind `handle`, catching panics; NULL, foreign or freed handles
+/// and instances of the other standard get `error` without anything being touched, and a
+/// component another call is using gets `error` with one message (module documentation).
+pub fn with(
+    handle: Handle,
+    standard: Standard,
+    call: Call,
+    f: impl FnOnce(&mut dyn Component) -> Status,
+) -> Status {
+    let mut borrowed = match borrow(handle, call) {
+        Ok(b) => b,
+        Err(Refused::NotLive) => return Status::Error,
+        Err(Refused::Busy(reader)) => return refuse_busy(&reader, standard, call),
+    };
+    let entry = borrowed.entry;
+    let component = borrowed.component();
+    if component.standard() != standard {
+        return component.refuse_as(
+            call.name(standard),
+            "the instance was made by the other FMI version's instantiate function",
+        );
+    }
+    let status = match catch_unwind(AssertUnwindSafe(|| f(&mut *component))) {
+        Ok(status) => status,
+        Err(_) => {
+            let _ = catch_unwind(AssertUnwindSafe(|| component.poison(call)));
+            Status::Error
+        }
+    };
+    if call == Call::SetDebugLogging {
+        let logs = component.logs_errors();
+        entry.logs_errors.store(logs, Ordering::Relaxed);
+    }
+    status
+}
+
+/// The refusal of a call on a component another call is using.
+#[cold]
+#[inline(never)]
+fn refuse_busy(reader: &Reader, standard: Standard, call: Call) -> Status {
+    let entry = reader.entry;
+    if entry.logs_errors.load(Ordering::Relaxed)
+        && !entry.logging_refusal.swap(true, Ordering::AcqRel)
+    {
+        let running = Call::ALL
+            .get(entry.running.load(Ordering::Relaxed) as usize)
+            .map_or("another call", |c| c.name(entry.standard));
+        let message = format!(
+            "{}: refused: {running} is running on this instance (the call came from the logger, or from another thread at the same time)",
+            call.name(standard)
+        );
+        let _ = catch_unwind(AssertUnwindSafe(|| {
+            (entry.refusal_log)(Status::Error, "logStatusError", &message)
+        }));
+        entry.logging_refusal.store(false, Ordering::Release);
+    }
+    Status::Error
+}
+
 /// The refusal of a NULL argument, which `what` names.
-pub fn null_arg(s: &mut dyn Slave, call: Call, what: &str) -> Status {
+pub fn null_arg(s: &mut dyn Component, call: Call, what: &str) -> Status {
     s.refuse(call, &format!("{what} is NULL"))
 }
 
