@@ -1,8 +1,52 @@
-//! Which call each state allows: one table, a set of phases per call and interface type,
-//! for both standards (as Reference-FMUs' `MASK_fmi2*`/`MASK_fmi3*`). The layer asks
-//! [`Call::allowed`]; the C ABIs name a call by [`Call::name`], never by a string of their own.
+//! The states an instance moves through and which call each state allows: one table, a set
+//! of phases per call and interface type, for both standards (as Reference-FMUs'
+//! `MASK_fmi2*`/`MASK_fmi3*`). The layer asks [`Call::allowed`]; the C ABIs name a call by
+//! [`Call::name`], never by a string of their own.
 
-use super::variables::Phase;
+/// Where in the state machine an instance is: the union of FMI 2.0's and FMI 3.0's states
+/// for co-simulation and model exchange (FMI 2.0 "step complete" is FMI 3.0's Step Mode,
+/// "step failed" its Step Discarded).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Phase {
+    Instantiated,
+    InitializationMode,
+    /// Model exchange: discrete states are updated here.
+    EventMode,
+    /// Model exchange: the master integrates the continuous states.
+    ContinuousTimeMode,
+    /// Co-simulation between steps.
+    StepMode,
+    /// After a step returned Discard: outputs may be read, the step may not be retried.
+    StepDiscarded,
+    Terminated,
+    /// After an internal failure: only get, reset and free are allowed.
+    Error,
+}
+
+impl Phase {
+    pub const ALL: [Phase; 8] = [
+        Phase::Instantiated,
+        Phase::InitializationMode,
+        Phase::EventMode,
+        Phase::ContinuousTimeMode,
+        Phase::StepMode,
+        Phase::StepDiscarded,
+        Phase::Terminated,
+        Phase::Error,
+    ];
+    /// The phase as one bit of a set of phases ([`Phases`]).
+    pub const fn bit(self) -> u16 {
+        1 << self as u16
+    }
+    /// The code of the phase in a serialized state.
+    pub fn code(self) -> u8 {
+        self as u8
+    }
+    pub fn from_code(code: u8) -> Option<Phase> {
+        Phase::ALL.get(code as usize).copied()
+    }
+}
+
 
 /// FMI 2.0 or FMI 3.0: which names the messages use.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

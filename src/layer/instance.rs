@@ -2,9 +2,9 @@
 //! co-simulation and model exchange. Safe Rust: the C ABIs live in `crate::ffi`.
 //! The layer knows nothing of muscles; a model is anything that implements [`Model`].
 
-use super::calls::{Call, Interface, Standard};
+use super::calls::{Call, Interface, Phase, Standard};
 use super::state;
-use super::variables::{Causality, Kind, ModelInfo, Phase, Variable};
+use super::variables::{Causality, Kind, ModelInfo, Variable};
 use std::any::Any;
 
 /// The status codes of FMI 2.0 and 3.0 (the same), in their C order.

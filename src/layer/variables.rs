@@ -1,5 +1,7 @@
-//! The variable table that build.rs generates from each model description, and the states
-//! an instance moves through (one set for FMI 2.0 and 3.0, co-simulation and model exchange).
+//! The variable table that build.rs generates from each model description, and in which
+//! phases a setter may change each variable.
+
+use super::calls::Phase;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Kind {
@@ -105,50 +107,6 @@ impl ModelInfo {
     }
     pub fn by_name(&self, name: &str) -> Option<&'static Variable> {
         self.variables.iter().find(|v| v.name == name)
-    }
-}
-
-/// Where in the state machine an instance is: the union of FMI 2.0's and FMI 3.0's states
-/// for co-simulation and model exchange (FMI 2.0 "step complete" is FMI 3.0's Step Mode,
-/// "step failed" its Step Discarded).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Phase {
-    Instantiated,
-    InitializationMode,
-    /// Model exchange: discrete states are updated here.
-    EventMode,
-    /// Model exchange: the master integrates the continuous states.
-    ContinuousTimeMode,
-    /// Co-simulation between steps.
-    StepMode,
-    /// After a step returned Discard: outputs may be read, the step may not be retried.
-    StepDiscarded,
-    Terminated,
-    /// After an internal failure: only get, reset and free are allowed.
-    Error,
-}
-
-impl Phase {
-    pub const ALL: [Phase; 8] = [
-        Phase::Instantiated,
-        Phase::InitializationMode,
-        Phase::EventMode,
-        Phase::ContinuousTimeMode,
-        Phase::StepMode,
-        Phase::StepDiscarded,
-        Phase::Terminated,
-        Phase::Error,
-    ];
-    /// The phase as one bit of a set of phases ([`crate::layer::calls`]).
-    pub const fn bit(self) -> u16 {
-        1 << self as u16
-    }
-    /// The code of the phase in a serialized state.
-    pub fn code(self) -> u8 {
-        self as u8
-    }
-    pub fn from_code(code: u8) -> Option<Phase> {
-        Phase::ALL.get(code as usize).copied()
     }
 }
 
