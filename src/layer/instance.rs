@@ -343,10 +343,11 @@ impl<M: Model> Instance<M> {
         call.name(self.standard)
     }
 
-    /// Logs a refusal or failure; off the hot path of every call, which only checks.
+    /// Logs `message` of `call` at `status` (a refusal, a failure or a warning) and returns
+    /// `status`; off the hot path of every call, which only checks.
     #[cold]
     #[inline(never)]
-    fn fail(&mut self, status: Status, call: Call, message: &str) -> Status {
+    fn report(&mut self, status: Status, call: Call, message: &str) -> Status {
         let function = self.name(call);
         self.logger.log(
             status,
@@ -367,7 +368,14 @@ impl<M: Model> Instance<M> {
     #[cold]
     #[inline(never)]
     fn refuse_with(&mut self, call: Call, why: std::fmt::Arguments) -> Status {
-        self.fail(Status::Error, call, &why.to_string())
+        self.report(Status::Error, call, &why.to_string())
+    }
+
+    /// Runs a call's checks and work, which stop at the first refusal or failure: its status,
+    /// or Ok.
+    #[inline]
+    fn answer(&mut self, body: impl FnOnce(&mut Self) -> Result<(), Status>) -> Status {
+        body(self).err().unwrap_or(Status::Ok)
     }
 
     /// Refuses a call outside the phases the standard allows it in (the table of `calls`).
@@ -461,16 +469,15 @@ impl<M: Model> Instance<M> {
         values: &[T],
         mut apply: impl FnMut(&mut M, u32, T) -> Result<(), String>,
     ) -> Status {
-        let r = (|| {
-            self.allow(call)?;
-            self.check_lengths(call, vr.len(), values.len())?;
+        self.answer(|this| {
+            this.allow(call)?;
+            this.check_lengths(call, vr.len(), values.len())?;
             for &r in vr {
-                let v = self.lookup(call, r, kind)?;
-                self.check_settable(call, v)?;
+                let v = this.lookup(call, r, kind)?;
+                this.check_settable(call, v)?;
             }
-            self.apply_all(call, vr, values, &mut apply)
-        })();
-        r.err().unwrap_or(Status::Ok)
+            this.apply_all(call, vr, values, &mut apply)
+        })
     }
 
     /// Applies checked values one by one, all or none. `apply` refuses a single value without
@@ -484,12 +491,12 @@ impl<M: Model> Instance<M> {
     ) -> Result<(), Status> {
         if let ([r], [x]) = (vr, values) {
             return apply(&mut self.model, *r, *x)
-                .map_err(|why| self.fail(Status::Error, call, &why));
+                .map_err(|why| self.report(Status::Error, call, &why));
         }
         let mut candidate = self.model.clone();
         for (&r, &x) in vr.iter().zip(values) {
             if let Err(why) = apply(&mut candidate, r, x) {
-                return Err(self.fail(Status::Error, call, &why));
+                return Err(self.report(Status::Error, call, &why));
             }
         }
         self.model = candidate;
@@ -504,23 +511,22 @@ impl<M: Model> Instance<M> {
         out: &mut [T],
         mut read: impl FnMut(&mut M, &Variable, f64) -> T,
     ) -> Status {
-        let r = (|| {
-            self.allow(call)?;
-            self.check_lengths(call, vr.len(), out.len())?;
+        self.answer(|this| {
+            this.allow(call)?;
+            this.check_lengths(call, vr.len(), out.len())?;
             for &r in vr {
-                self.lookup(call, r, kind)?;
+                this.lookup(call, r, kind)?;
             }
-            let time = self.time;
-            let fmi2 = self.standard == Standard::Fmi2;
+            let time = this.time;
+            let fmi2 = this.standard == Standard::Fmi2;
             for (&r, slot) in vr.iter().zip(out.iter_mut()) {
                 let v = M::info()
                     .variable_of(r, kind, fmi2)
                     .expect("looked up above");
-                *slot = read(&mut self.model, v, time);
+                *slot = read(&mut this.model, v, time);
             }
             Ok(())
-        })();
-        r.err().unwrap_or(Status::Ok)
+        })
     }
 
     #[inline]
@@ -551,7 +557,7 @@ impl<M: Model> Instance<M> {
                 self.time
             )
         };
-        self.fail(Status::Error, Call::DoStep, &why)
+        self.report(Status::Error, Call::DoStep, &why)
     }
 
     fn snapshot(&self) -> Snapshot<M> {
@@ -570,7 +576,7 @@ impl<M: Model> Instance<M> {
         state: &'a (dyn Any + Send),
     ) -> Result<&'a Snapshot<M>, Status> {
         state.downcast_ref::<Snapshot<M>>().ok_or_else(|| {
-            self.fail(
+            self.report(
                 Status::Error,
                 call,
                 &format!(
@@ -589,12 +595,12 @@ impl<M: Model> Instance<M> {
         expected: usize,
         read: impl FnOnce(&mut M, &mut [f64]) -> Result<(), String>,
     ) -> Status {
-        let r = (|| {
-            self.allow(call)?;
-            self.check_count(call, out.len(), expected)?;
-            read(&mut self.model, out).map_err(|why| self.fail(Status::Error, call, &why))?;
+        self.answer(|this| {
+            this.allow(call)?;
+            this.check_count(call, out.len(), expected)?;
+            read(&mut this.model, out).map_err(|why| this.report(Status::Error, call, &why))?;
             match out.iter().position(|x| !x.is_finite()) {
-                Some(i) => Err(self.refuse_with(
+                Some(i) => Err(this.refuse_with(
                     call,
                     format_args!(
                         "entry {i} is {}: the state has left the model's domain",
@@ -603,8 +609,7 @@ impl<M: Model> Instance<M> {
                 )),
                 None => Ok(()),
             }
-        })();
-        r.err().unwrap_or(Status::Ok)
+        })
     }
 
     /// Whether an FMI 3.0 call names an input-derivative variable (`der(l_MT)`, ...).
@@ -619,27 +624,26 @@ impl<M: Model> Instance<M> {
     #[cold]
     fn get_reals_with_input_derivatives(&mut self, vr: &[u32], out: &mut [f64]) -> Status {
         const C: Call = Call::GetReal;
-        let r = (|| {
-            self.allow(C)?;
-            self.check_lengths(C, vr.len(), out.len())?;
+        self.answer(|this| {
+            this.allow(C)?;
+            this.check_lengths(C, vr.len(), out.len())?;
             for &r in vr {
                 if M::info().derivative_of(r).is_none() {
-                    self.lookup(C, r, Kind::Real)?;
+                    this.lookup(C, r, Kind::Real)?;
                 }
             }
-            let time = self.time;
+            let time = this.time;
             for (&r, slot) in vr.iter().zip(out.iter_mut()) {
                 *slot = match M::info().derivative_of(r) {
-                    Some(input) => self.model.input_derivative(input),
+                    Some(input) => this.model.input_derivative(input),
                     None => match M::info().variable(r, Kind::Real) {
                         Some(v) if v.causality == Causality::Independent => time,
-                        _ => self.model.get_real(r),
+                        _ => this.model.get_real(r),
                     },
                 };
             }
             Ok(())
-        })();
-        r.err().unwrap_or(Status::Ok)
+        })
     }
 
     /// fmi3SetFloat64 with input derivatives among the value references: each derivative
@@ -647,20 +651,19 @@ impl<M: Model> Instance<M> {
     #[cold]
     fn set_reals_with_input_derivatives(&mut self, vr: &[u32], values: &[f64]) -> Status {
         const C: Call = Call::SetReal;
-        let r = (|| {
-            self.allow(C)?;
-            self.check_lengths(C, vr.len(), values.len())?;
+        self.answer(|this| {
+            this.allow(C)?;
+            this.check_lengths(C, vr.len(), values.len())?;
             for &r in vr {
                 let target = M::info().derivative_of(r).unwrap_or(r);
-                let v = self.lookup(C, target, Kind::Real)?;
-                self.check_settable(C, v)?;
+                let v = this.lookup(C, target, Kind::Real)?;
+                this.check_settable(C, v)?;
             }
-            self.apply_all(C, vr, values, |m, r, x| match M::info().derivative_of(r) {
+            this.apply_all(C, vr, values, |m, r, x| match M::info().derivative_of(r) {
                 Some(input) => m.set_input_derivative(input, x),
                 None => m.set_real(r, x),
             })
-        })();
-        r.err().unwrap_or(Status::Ok)
+        })
     }
 
     /// A setter naming continuous states in continuous-time mode (FMI 2.0 §3.2.3 condition 5,
@@ -669,23 +672,23 @@ impl<M: Model> Instance<M> {
     #[cold]
     fn set_reals_with_states(&mut self, vr: &[u32], values: &[f64]) -> Status {
         const C: Call = Call::SetReal;
-        let r = (|| {
-            self.allow(C)?;
-            self.check_lengths(C, vr.len(), values.len())?;
+        self.answer(|this| {
+            this.allow(C)?;
+            this.check_lengths(C, vr.len(), values.len())?;
             let info = M::info();
             for (&r, &x) in vr.iter().zip(values) {
-                let v = self.lookup(C, r, Kind::Real)?;
+                let v = this.lookup(C, r, Kind::Real)?;
                 if !info.states.contains(&r) {
-                    self.check_settable(C, v)?;
+                    this.check_settable(C, v)?;
                 } else if !x.is_finite() {
-                    return Err(self.refuse_with(
+                    return Err(this.refuse_with(
                         C,
                         format_args!("{} = {x} is not finite; the state is kept", v.name),
                     ));
                 }
             }
             let n = info.states.len();
-            self.apply_all(C, vr, values, |m, r, x| {
+            this.apply_all(C, vr, values, |m, r, x| {
                 match info.states.iter().position(|&s| s == r) {
                     Some(i) => {
                         let mut states = vec![0.0; n];
@@ -696,8 +699,7 @@ impl<M: Model> Instance<M> {
                     None => m.set_real(r, x),
                 }
             })
-        })();
-        r.err().unwrap_or(Status::Ok)
+        })
     }
 
     /// Ends initialization in the phase the interface continues in.
@@ -735,7 +737,7 @@ impl<M: Model> Component for Instance<M> {
         for c in categories {
             match CATEGORIES.iter().position(|k| k == c) {
                 Some(i) => enabled[i] = on,
-                None => return self.fail(Status::Error, C, &format!("unknown log category {c:?}")),
+                None => return self.report(Status::Error, C, &format!("unknown log category {c:?}")),
             }
         }
         self.logger.enabled = enabled;
@@ -757,7 +759,7 @@ impl<M: Model> Component for Instance<M> {
             return s;
         }
         if !start.is_finite() {
-            return self.fail(
+            return self.report(
                 Status::Error,
                 c,
                 &format!("startTime = {start} is not finite"),
@@ -765,7 +767,7 @@ impl<M: Model> Component for Instance<M> {
         }
         if let Some(stop) = stop {
             if !(stop >= start) {
-                return self.fail(
+                return self.report(
                     Status::Error,
                     c,
                     &format!("stopTime = {stop} is before startTime = {start}"),
@@ -774,7 +776,7 @@ impl<M: Model> Component for Instance<M> {
         }
         if let Some(tol) = tolerance {
             if let Err(why) = self.model.set_tolerance(tol) {
-                return self.fail(Status::Error, c, &why);
+                return self.report(Status::Error, c, &why);
             }
         }
         self.time = start;
@@ -812,7 +814,7 @@ impl<M: Model> Component for Instance<M> {
                 self.event(&format!("initialized at t = {}", self.time));
                 Status::Ok
             }
-            Err(why) => self.fail(Status::Error, C, &why),
+            Err(why) => self.report(Status::Error, C, &why),
         }
     }
 
@@ -885,10 +887,10 @@ impl<M: Model> Component for Instance<M> {
     }
 
     fn no_variables(&mut self, call: Call, vr: &[u32]) -> Status {
-        let r = (|| {
-            self.allow(call)?;
+        self.answer(|this| {
+            this.allow(call)?;
             match vr.first() {
-                Some(r) => Err(self.refuse_with(
+                Some(r) => Err(this.refuse_with(
                     call,
                     format_args!(
                         "unknown value reference {r}: the model has no variable of this type"
@@ -896,8 +898,7 @@ impl<M: Model> Component for Instance<M> {
                 )),
                 None => Ok(()),
             }
-        })();
-        r.err().unwrap_or(Status::Ok)
+        })
     }
 
     fn set_boolean(&mut self, vr: &[u32], values: &[i32]) -> Status {
@@ -929,20 +930,19 @@ impl<M: Model> Component for Instance<M> {
 
     fn set_real_input_derivatives(&mut self, vr: &[u32], order: &[i32], values: &[f64]) -> Status {
         const C: Call = Call::SetInputDerivatives;
-        let r = (|| {
-            self.allow(C)?;
-            self.check_lengths(C, vr.len(), values.len())?;
-            self.check_lengths(C, vr.len(), order.len())?;
-            self.check_order(C, order)?;
+        self.answer(|this| {
+            this.allow(C)?;
+            this.check_lengths(C, vr.len(), values.len())?;
+            this.check_lengths(C, vr.len(), order.len())?;
+            this.check_order(C, order)?;
             for &r in vr {
-                let v = self.lookup(C, r, Kind::Real)?;
+                let v = this.lookup(C, r, Kind::Real)?;
                 if v.causality != Causality::Input {
-                    return Err(self.refuse_with(C, format_args!("{} is not an input", v.name)));
+                    return Err(this.refuse_with(C, format_args!("{} is not an input", v.name)));
                 }
             }
-            self.apply_all(C, vr, values, |m, r, x| m.set_input_derivative(r, x))
-        })();
-        r.err().unwrap_or(Status::Ok)
+            this.apply_all(C, vr, values, |m, r, x| m.set_input_derivative(r, x))
+        })
     }
 
     fn get_real_output_derivatives(
@@ -952,31 +952,30 @@ impl<M: Model> Component for Instance<M> {
         out: &mut [f64],
     ) -> Status {
         const C: Call = Call::GetOutputDerivatives;
-        let r = (|| {
-            self.allow(C)?;
-            self.check_lengths(C, vr.len(), out.len())?;
-            self.check_lengths(C, vr.len(), order.len())?;
-            self.check_order(C, order)?;
+        self.answer(|this| {
+            this.allow(C)?;
+            this.check_lengths(C, vr.len(), out.len())?;
+            this.check_lengths(C, vr.len(), order.len())?;
+            this.check_order(C, order)?;
             for &r in vr {
-                self.lookup(C, r, Kind::Real)?;
+                this.lookup(C, r, Kind::Real)?;
             }
             for (&r, slot) in vr.iter().zip(out.iter_mut()) {
-                match self.model.output_derivative(r) {
+                match this.model.output_derivative(r) {
                     Ok(d) if d.is_finite() => *slot = d,
                     Ok(d) => {
-                        return Err(self.refuse_with(
+                        return Err(this.refuse_with(
                             C,
                             format_args!(
                                 "the derivative of value reference {r} is {d}: an input derivative is too large"
                             ),
                         ))
                     }
-                    Err(why) => return Err(self.fail(Status::Error, C, &why)),
+                    Err(why) => return Err(this.report(Status::Error, C, &why)),
                 }
             }
             Ok(())
-        })();
-        r.err().unwrap_or(Status::Ok)
+        })
     }
 
     fn do_step(&mut self, t: f64, h: f64) -> Status {
@@ -1002,7 +1001,7 @@ impl<M: Model> Component for Instance<M> {
                 self.time += h;
                 self.last_successful_time = self.time;
                 match warning {
-                    Some(w) => self.fail(Status::Warning, C, &w),
+                    Some(w) => self.report(Status::Warning, C, &w),
                     None => Status::Ok,
                 }
             }
@@ -1012,9 +1011,9 @@ impl<M: Model> Component for Instance<M> {
                 if !fmi3 {
                     self.phase = Phase::StepDiscarded;
                 }
-                self.fail(Status::Discard, C, &why)
+                self.report(Status::Discard, C, &why)
             }
-            Err(StepError::Error(why)) => self.fail(Status::Error, C, &why),
+            Err(StepError::Error(why)) => self.report(Status::Error, C, &why),
             // The model ended the simulation inside the step, at `at`. FMI 2.0: fmi2Discard
             // with fmi2Terminated (§4.2.3); FMI 3.0: fmi3OK with terminateSimulation, and an
             // early return where the master allows it (§4.2.1).
@@ -1027,7 +1026,7 @@ impl<M: Model> Component for Instance<M> {
                     Status::Ok
                 } else {
                     self.phase = Phase::StepDiscarded;
-                    self.fail(Status::Discard, C, &why)
+                    self.report(Status::Discard, C, &why)
                 }
             }
         }
@@ -1060,7 +1059,7 @@ impl<M: Model> Component for Instance<M> {
     }
 
     fn allow_status(&mut self, call: Call) -> Status {
-        self.allow(call).err().unwrap_or(Status::Ok)
+        self.answer(|this| this.allow(call))
     }
 
     fn number_of_states(&self) -> usize {
@@ -1093,23 +1092,22 @@ impl<M: Model> Component for Instance<M> {
 
     fn set_continuous_states(&mut self, x: &[f64]) -> Status {
         const C: Call = Call::SetContinuousStates;
-        let r = (|| {
-            self.allow(C)?;
-            self.check_count(C, x.len(), M::info().states.len())?;
+        self.answer(|this| {
+            this.allow(C)?;
+            this.check_count(C, x.len(), M::info().states.len())?;
             if let Some(i) = x.iter().position(|v| !v.is_finite()) {
                 let name = M::info()
                     .variable(M::info().states[i], Kind::Real)
                     .map_or("?", |v| v.name);
-                return Err(self.refuse_with(
+                return Err(this.refuse_with(
                     C,
                     format_args!("{name} = {} is not finite; the state is kept", x[i]),
                 ));
             }
-            self.model
+            this.model
                 .set_continuous_states(x)
-                .map_err(|why| self.fail(Status::Error, C, &format!("{why}; the state is kept")))
-        })();
-        r.err().unwrap_or(Status::Ok)
+                .map_err(|why| this.report(Status::Error, C, &format!("{why}; the state is kept")))
+        })
     }
 
     fn get_continuous_states(&mut self, x: &mut [f64]) -> Status {
@@ -1168,12 +1166,12 @@ impl<M: Model> Component for Instance<M> {
                     self.event(&format!("t = {}: {why}", self.time));
                 }
                 let status = match outcome.warning {
-                    Some(w) => self.fail(Status::Warning, C, &w),
+                    Some(w) => self.report(Status::Warning, C, &w),
                     None => Status::Ok,
                 };
                 (status, info)
             }
-            Err(why) => (self.fail(Status::Error, C, &why), EventInfo::default()),
+            Err(why) => (self.report(Status::Error, C, &why), EventInfo::default()),
         }
     }
 
@@ -1201,26 +1199,25 @@ impl<M: Model> Component for Instance<M> {
 
     fn set_state(&mut self, state: &(dyn Any + Send)) -> Status {
         const C: Call = Call::SetFmuState;
-        let r = (|| {
-            self.allow(C)?;
-            let s = self.downcast(C, state)?.clone();
-            if s.interface != self.interface {
-                let (theirs, ours) = (s.interface, self.interface);
-                return Err(self.refuse_with(
+        self.answer(|this| {
+            this.allow(C)?;
+            let s = this.downcast(C, state)?.clone();
+            if s.interface != this.interface {
+                let (theirs, ours) = (s.interface, this.interface);
+                return Err(this.refuse_with(
                     C,
                     format_args!(
                         "the FMU state is of a {theirs:?} instance, this is a {ours:?} one"
                     ),
                 ));
             }
-            self.model = s.model;
-            self.phase = s.phase;
-            self.time = s.time;
-            self.last_successful_time = s.time;
-            self.event_time = s.event_time;
+            this.model = s.model;
+            this.phase = s.phase;
+            this.time = s.time;
+            this.last_successful_time = s.time;
+            this.event_time = s.event_time;
             Ok(())
-        })();
-        r.err().unwrap_or(Status::Ok)
+        })
     }
 
     fn update_state(&mut self, state: &mut (dyn Any + Send)) -> Status {
@@ -1234,7 +1231,7 @@ impl<M: Model> Component for Instance<M> {
                 *s = snapshot;
                 Status::Ok
             }
-            None => self.fail(
+            None => self.report(
                 Status::Error,
                 C,
                 "the FMU state to update belongs to another model",
@@ -1295,12 +1292,12 @@ impl<M: Model> Component for Instance<M> {
         })();
         match parsed {
             Ok(s) => Ok(Box::new(s)),
-            Err(why) => Err(self.fail(Status::Error, C, &why)),
+            Err(why) => Err(self.report(Status::Error, C, &why)),
         }
     }
 
     fn refuse(&mut self, call: Call, message: &str) -> Status {
-        self.fail(Status::Error, call, message)
+        self.report(Status::Error, call, message)
     }
 
     fn refuse_as(&mut self, function: &str, message: &str) -> Status {
@@ -1313,7 +1310,7 @@ impl<M: Model> Component for Instance<M> {
     }
 
     fn allow_call(&mut self, call: Call) -> Status {
-        self.allow(call).err().unwrap_or(Status::Ok)
+        self.answer(|this| this.allow(call))
     }
 
     fn poison(&mut self, call: Call) {
@@ -1322,7 +1319,7 @@ impl<M: Model> Component for Instance<M> {
             Standard::Fmi2 => "call fmi2Reset or fmi2FreeInstance",
             Standard::Fmi3 => "call fmi3Reset or fmi3FreeInstance",
         };
-        self.fail(
+        self.report(
             Status::Error,
             call,
             &format!("internal error (caught panic); {reset}"),
