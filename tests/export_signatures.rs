@@ -38,10 +38,7 @@ fn header_functions(path: &str) -> BTreeSet<String> {
 #[test]
 fn every_export_is_declared_with_its_header_type_and_links() {
     let exe = build_c_master("export_signatures");
-    let checked: BTreeSet<String> = run_c_master(&exe, &[])
-        .lines()
-        .map(str::to_owned)
-        .collect();
+    let checked: BTreeSet<String> = run_c_master(&exe, &[]).lines().map(str::to_owned).collect();
     let exported = exported();
     let missing: Vec<_> = exported.difference(&checked).collect();
     assert!(missing.is_empty(), "exports without a check: {missing:?}");
@@ -50,7 +47,10 @@ fn every_export_is_declared_with_its_header_type_and_links() {
 
     let mut standard = header_functions("fmi2/fmi2FunctionTypes.h");
     standard.extend(header_functions("fmi3/fmi3FunctionTypes.h"));
-    assert_eq!(checked, standard, "the checked names are the headers' functions");
+    assert_eq!(
+        checked, standard,
+        "the checked names are the headers' functions"
+    );
     // FMI 2.0: 34 common and co-simulation functions and 10 of model exchange; FMI 3.0: 75.
     assert_eq!(checked.iter().filter(|n| n.starts_with("fmi2")).count(), 44);
     assert_eq!(checked.iter().filter(|n| n.starts_with("fmi3")).count(), 75);

@@ -69,7 +69,12 @@ fn with(c: Fmi3Instance, call: Call, f: impl FnOnce(&mut dyn Component) -> Statu
 
 /// FMI 3.0 passes the number of values beside the number of value references; for the
 /// scalar variables of these models they are the same.
-fn scalar_counts(s: &mut dyn Component, call: Call, nvr: usize, n_values: usize) -> Result<(), Status> {
+fn scalar_counts(
+    s: &mut dyn Component,
+    call: Call,
+    nvr: usize,
+    n_values: usize,
+) -> Result<(), Status> {
     if nvr == n_values {
         Ok(())
     } else {

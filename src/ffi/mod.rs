@@ -148,7 +148,8 @@ pub fn register(component: Box<dyn Component>, refusal_log: RefusalLog) -> Handl
         }
     };
     let s = slot(index).expect("the chunk was made above");
-    s.entry.store(Box::into_raw(Box::new(entry)), Ordering::Release);
+    s.entry
+        .store(Box::into_raw(Box::new(entry)), Ordering::Release);
     let generation = generation_of(s.word.load(Ordering::Acquire));
     (((generation as u64) << 32) | (index as u64 + 1)) as usize as Handle
 }

@@ -16,7 +16,9 @@ pub fn library_dir() -> PathBuf {
 }
 
 pub fn c_dir() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests").join("c")
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests")
+        .join("c")
 }
 
 /// Compiles tests/c/`name`.c with the vendored FMI headers, `-Wall -Werror`, and links it
