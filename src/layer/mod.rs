@@ -3,6 +3,8 @@
 //! `crate::ffi::fmi3`), for co-simulation and model exchange.
 
 pub mod calls;
+pub mod component;
 pub mod instance;
+pub mod model;
 pub mod state;
 pub mod variables;

@@ -1,0 +1,266 @@
+//! The getters and setters of variable values: checked all first, then applied all or none.
+
+use super::*;
+use crate::layer::variables::Causality;
+
+/// The Integer calls (FMI 2.0 for both kinds, FMI 3.0's Int32) or the Enumeration ones
+/// (FMI 3.0's Int64).
+fn integer_kind(call: Call) -> Kind {
+    match call {
+        Call::GetEnumeration | Call::SetEnumeration => Kind::Enumeration,
+        _ => Kind::Integer,
+    }
+}
+
+impl<M: Model> Instance<M> {
+    /// Sets values one by one after checking all of them, so a refused call changes nothing.
+    fn set_values<T: Copy + std::fmt::Debug>(
+        &mut self,
+        call: Call,
+        kind: Kind,
+        vr: &[u32],
+        values: &[T],
+        mut apply: impl FnMut(&mut M, u32, T) -> Result<(), String>,
+    ) -> Status {
+        self.answer(|this| {
+            this.allow(call)?;
+            this.check_lengths(call, vr.len(), values.len())?;
+            for &r in vr {
+                let v = this.lookup(call, r, kind)?;
+                this.check_settable(call, v)?;
+            }
+            this.apply_all(call, vr, values, &mut apply)
+        })
+    }
+
+    /// Applies checked values one by one, all or none. `apply` refuses a single value without
+    /// changing the model, so only several values need a copy to fall back to.
+    pub(super) fn apply_all<T: Copy>(
+        &mut self,
+        call: Call,
+        vr: &[u32],
+        values: &[T],
+        mut apply: impl FnMut(&mut M, u32, T) -> Result<(), String>,
+    ) -> Result<(), Status> {
+        if let ([r], [x]) = (vr, values) {
+            return apply(&mut self.model, *r, *x)
+                .map_err(|why| self.report(Status::Error, call, &why));
+        }
+        let mut candidate = self.model.clone();
+        for (&r, &x) in vr.iter().zip(values) {
+            if let Err(why) = apply(&mut candidate, r, x) {
+                return Err(self.report(Status::Error, call, &why));
+            }
+        }
+        self.model = candidate;
+        Ok(())
+    }
+
+    fn get_values<T>(
+        &mut self,
+        call: Call,
+        kind: Kind,
+        vr: &[u32],
+        out: &mut [T],
+        mut read: impl FnMut(&mut M, &Variable, f64) -> T,
+    ) -> Status {
+        self.answer(|this| {
+            this.allow(call)?;
+            this.check_lengths(call, vr.len(), out.len())?;
+            for &r in vr {
+                this.lookup(call, r, kind)?;
+            }
+            let time = this.time;
+            let fmi2 = this.standard == Standard::Fmi2;
+            for (&r, slot) in vr.iter().zip(out.iter_mut()) {
+                let v = M::info()
+                    .variable_of(r, kind, fmi2)
+                    .expect("looked up above");
+                *slot = read(&mut this.model, v, time);
+            }
+            Ok(())
+        })
+    }
+
+    /// Whether an FMI 3.0 call names an input-derivative variable (`der(l_MT)`, ...).
+    #[inline]
+    fn names_input_derivative(&self, vr: &[u32]) -> bool {
+        self.standard == Standard::Fmi3
+            && !M::info().input_derivatives.is_empty()
+            && vr.iter().any(|&r| M::info().derivative_of(r).is_some())
+    }
+
+    /// fmi3GetFloat64 with input derivatives among the value references.
+    #[cold]
+    fn get_reals_with_input_derivatives(&mut self, vr: &[u32], out: &mut [f64]) -> Status {
+        const C: Call = Call::GetReal;
+        self.answer(|this| {
+            this.allow(C)?;
+            this.check_lengths(C, vr.len(), out.len())?;
+            for &r in vr {
+                if M::info().derivative_of(r).is_none() {
+                    this.lookup(C, r, Kind::Real)?;
+                }
+            }
+            let time = this.time;
+            for (&r, slot) in vr.iter().zip(out.iter_mut()) {
+                *slot = match M::info().derivative_of(r) {
+                    Some(input) => this.model.input_derivative(input),
+                    None => match M::info().variable(r, Kind::Real) {
+                        Some(v) if v.causality == Causality::Independent => time,
+                        _ => this.model.get_real(r),
+                    },
+                };
+            }
+            Ok(())
+        })
+    }
+
+    /// fmi3SetFloat64 with input derivatives among the value references: each derivative
+    /// is set where its input may be set, as fmi2SetRealInputDerivatives would set it.
+    #[cold]
+    fn set_reals_with_input_derivatives(&mut self, vr: &[u32], values: &[f64]) -> Status {
+        const C: Call = Call::SetReal;
+        self.answer(|this| {
+            this.allow(C)?;
+            this.check_lengths(C, vr.len(), values.len())?;
+            for &r in vr {
+                let target = M::info().derivative_of(r).unwrap_or(r);
+                let v = this.lookup(C, target, Kind::Real)?;
+                this.check_settable(C, v)?;
+            }
+            this.apply_all(C, vr, values, |m, r, x| match M::info().derivative_of(r) {
+                Some(input) => m.set_input_derivative(input, x),
+                None => m.set_real(r, x),
+            })
+        })
+    }
+
+    /// A setter naming continuous states in continuous-time mode (FMI 2.0 §3.2.3 condition 5,
+    /// FMI 3.0 §3.2.1 allow it): each state is set as fmi2SetContinuousStates would set it,
+    /// the others kept; the rest like any input.
+    #[cold]
+    fn set_reals_with_states(&mut self, vr: &[u32], values: &[f64]) -> Status {
+        const C: Call = Call::SetReal;
+        self.answer(|this| {
+            this.allow(C)?;
+            this.check_lengths(C, vr.len(), values.len())?;
+            let info = M::info();
+            for (&r, &x) in vr.iter().zip(values) {
+                let v = this.lookup(C, r, Kind::Real)?;
+                if !info.states.contains(&r) {
+                    this.check_settable(C, v)?;
+                } else if !x.is_finite() {
+                    return Err(this.refuse_with(
+                        C,
+                        format_args!("{} = {x} is not finite; the state is kept", v.name),
+                    ));
+                }
+            }
+            let n = info.states.len();
+            this.apply_all(C, vr, values, |m, r, x| {
+                match info.states.iter().position(|&s| s == r) {
+                    Some(i) => {
+                        let mut states = vec![0.0; n];
+                        m.continuous_states(&mut states);
+                        states[i] = x;
+                        m.set_continuous_states(&states)
+                    }
+                    None => m.set_real(r, x),
+                }
+            })
+        })
+    }
+}
+
+impl<M: Model> Values for Instance<M> {
+    fn get_real(&mut self, vr: &[u32], out: &mut [f64]) -> Status {
+        if self.names_input_derivative(vr) {
+            return self.get_reals_with_input_derivatives(vr, out);
+        }
+        self.get_values(Call::GetReal, Kind::Real, vr, out, |m, v, time| {
+            if v.causality == Causality::Independent {
+                time
+            } else {
+                m.get_real(v.vr)
+            }
+        })
+    }
+
+    fn get_integer(&mut self, call: Call, vr: &[u32], out: &mut [i32]) -> Status {
+        let kind = integer_kind(call);
+        self.get_values(call, kind, vr, out, |m, v, _| m.get_integer(v.vr))
+    }
+
+    fn get_boolean(&mut self, vr: &[u32], out: &mut [i32]) -> Status {
+        self.get_values(Call::GetBoolean, Kind::Boolean, vr, out, |m, v, _| {
+            m.get_boolean(v.vr) as i32
+        })
+    }
+
+    fn get_string_count(&mut self, vr: &[u32]) -> Status {
+        let mut none: Vec<()> = vr.iter().map(|_| ()).collect();
+        self.get_values(Call::GetString, Kind::String, vr, &mut none, |_, _, _| ())
+    }
+
+    fn set_real(&mut self, vr: &[u32], values: &[f64]) -> Status {
+        if self.names_input_derivative(vr) {
+            return self.set_reals_with_input_derivatives(vr, values);
+        }
+        if self.phase == Phase::ContinuousTimeMode
+            && vr.iter().any(|r| M::info().states.contains(r))
+        {
+            return self.set_reals_with_states(vr, values);
+        }
+        self.set_values(Call::SetReal, Kind::Real, vr, values, |m, r, x| {
+            m.set_real(r, x)
+        })
+    }
+
+    fn set_integer(&mut self, call: Call, vr: &[u32], values: &[i32]) -> Status {
+        let kind = integer_kind(call);
+        self.set_values(call, kind, vr, values, |m, r, x| m.set_integer(r, x))
+    }
+
+    fn no_variables(&mut self, call: Call, vr: &[u32]) -> Status {
+        self.answer(|this| {
+            this.allow(call)?;
+            match vr.first() {
+                Some(r) => Err(this.refuse_with(
+                    call,
+                    format_args!(
+                        "unknown value reference {r}: the model has no variable of this type"
+                    ),
+                )),
+                None => Ok(()),
+            }
+        })
+    }
+
+    fn set_boolean(&mut self, vr: &[u32], values: &[i32]) -> Status {
+        let (no, yes) = match self.standard {
+            Standard::Fmi2 => ("fmi2False", "fmi2True"),
+            Standard::Fmi3 => ("fmi3False", "fmi3True"),
+        };
+        self.set_values(
+            Call::SetBoolean,
+            Kind::Boolean,
+            vr,
+            values,
+            |m, r, x| match x {
+                0 | 1 => m.set_boolean(r, x == 1),
+                _ => Err(format!(
+                    "{} = {x} is neither {no} (0) nor {yes} (1)",
+                    M::info().variable(r, Kind::Boolean).map_or("?", |v| v.name)
+                )),
+            },
+        )
+    }
+
+    fn set_string_count(&mut self, vr: &[u32]) -> Status {
+        let none: Vec<()> = vr.iter().map(|_| ()).collect();
+        self.set_values(Call::SetString, Kind::String, vr, &none, |_, r, _| {
+            Err(format!("no String {r}"))
+        })
+    }
+}
