@@ -7,9 +7,8 @@
 use super::variables::ModelInfo;
 
 const MAGIC: &[u8; 6] = b"DJFMU\0";
-/// 4: one set of phase codes for co-simulation and model exchange, the muscle's tolerance
-/// stored once, its model-exchange state; 3: the leg's contact flags; the MusculotendonUnit's activation state, excitation, work
-/// integrals and new parameters.
+/// The one format this library writes and reads; a state of any other version is refused,
+/// so the number moves on whenever the layer's or a model's fields change.
 pub const FORMAT_VERSION: u16 = 4;
 
 fn fnv1a(bytes: &[u8]) -> u64 {
