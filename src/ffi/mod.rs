@@ -179,10 +179,65 @@ struct Reader {
     entry: &'static Entry,
 }
 
+/// Borrows the component behind `handle` for one call. The usual case, a live component no
+/// other call uses, is one compare-and-swap from the word of an idle slot of the handle's
+/// generation; everything else is `borrow_contended`.
+#[inline]
 fn borrow(handle: Handle, call: Call) -> Result<Borrow, Refused> {
     let (index, generation) = split(handle).ok_or(Refused::NotLive)?;
     let s = slot(index).ok_or(Refused::NotLive)?;
-    let mut word = s.word.load(Ordering::Acquire);
+    let idle = (generation as u64) << 32;
+    match s
+        .word
+        .compare_exchange(idle, idle | BUSY, Ordering::Acquire, Ordering::Acquire)
+    {
+        Ok(_) => match owned(s, index, generation, false) {
+            Ok(entry) => {
+                entry.running.store(call as u16, Ordering::Relaxed);
+                Ok(Borrow {
+                    slot: s,
+                    index,
+                    generation,
+                    entry,
+                })
+            }
+            Err(refused) => Err(refused),
+        },
+        Err(word) => borrow_contended(s, index, generation, word, call),
+    }
+}
+
+/// The entry of a slot just borrowed (`reader`: as a reader); a made-up handle of a slot
+/// that `register` is filling finds none and gives the slot back.
+#[inline]
+fn owned(
+    s: &'static Slot,
+    index: u32,
+    generation: u32,
+    reader: bool,
+) -> Result<&'static Entry, Refused> {
+    let entry = s.entry.load(Ordering::Acquire);
+    // SAFETY: the generation matched and the slot is neither freed nor being freed, and the
+    // busy bit or the reader count now keeps it so: the entry is the live one `register`
+    // made, or NULL.
+    match unsafe { entry.as_ref() } {
+        Some(entry) => Ok(entry),
+        None => {
+            release(s, index, generation, if reader { READER } else { BUSY });
+            Err(Refused::NotLive)
+        }
+    }
+}
+
+#[cold]
+#[inline(never)]
+fn borrow_contended(
+    s: &'static Slot,
+    index: u32,
+    generation: u32,
+    mut word: u64,
+    call: Call,
+) -> Result<Borrow, Refused> {
     loop {
         if generation_of(word) != generation || word & (FREE_PENDING | FREEING) != 0 {
             return Err(Refused::NotLive);
@@ -199,15 +254,7 @@ fn borrow(handle: Handle, call: Call) -> Result<Borrow, Refused> {
             .compare_exchange_weak(word, next, Ordering::AcqRel, Ordering::Acquire)
         {
             Ok(_) => {
-                let entry = s.entry.load(Ordering::Acquire);
-                // SAFETY: the generation matched and the slot is neither freed nor being
-                // freed, and the busy bit or the reader count now keeps it so: the entry is
-                // the live one `register` made.
-                let Some(entry) = (unsafe { entry.as_ref() }) else {
-                    // A made-up handle of a slot `register` is filling: give it back.
-                    release(s, index, generation, if busy { READER } else { BUSY });
-                    return Err(Refused::NotLive);
-                };
+                let entry = owned(s, index, generation, busy)?;
                 if busy {
                     return Err(Refused::Busy(Reader {
                         slot: s,
@@ -238,8 +285,18 @@ impl Borrow {
 }
 
 impl Drop for Borrow {
+    #[inline]
     fn drop(&mut self) {
-        release(self.slot, self.index, self.generation, BUSY);
+        // The usual case: no reader came and no free.
+        let busy = (self.generation as u64) << 32 | BUSY;
+        if self
+            .slot
+            .word
+            .compare_exchange(busy, busy & !BUSY, Ordering::Release, Ordering::Relaxed)
+            .is_err()
+        {
+            release(self.slot, self.index, self.generation, BUSY);
+        }
     }
 }
 
@@ -250,6 +307,8 @@ impl Drop for Reader {
 }
 
 /// Ends a use (`BUSY` or one `READER`) of the slot; the last use frees a pending free.
+#[cold]
+#[inline(never)]
 fn release(s: &'static Slot, index: u32, generation: u32, used: u64) {
     let mut word = s.word.load(Ordering::Acquire);
     loop {
