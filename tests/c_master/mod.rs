@@ -2,6 +2,7 @@
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
+use std::sync::Mutex;
 
 /// The directory of the shared object `cargo test` built beside this test's executable.
 pub fn library_dir() -> PathBuf {
@@ -22,8 +23,20 @@ pub fn c_dir() -> PathBuf {
 }
 
 /// Compiles tests/c/`name`.c with the vendored FMI headers, `-Wall -Werror`, and links it
-/// against the library; the executable's path.
+/// against the library; the executable's path. Once per test process: the tests of one
+/// file run in parallel and share the executable.
 pub fn build_c_master(name: &str) -> PathBuf {
+    static BUILT: Mutex<Vec<(String, PathBuf)>> = Mutex::new(Vec::new());
+    let mut built = BUILT.lock().unwrap_or_else(|e| e.into_inner());
+    if let Some((_, exe)) = built.iter().find(|(n, _)| n == name) {
+        return exe.clone();
+    }
+    let exe = compile(name);
+    built.push((name.to_owned(), exe.clone()));
+    exe
+}
+
+fn compile(name: &str) -> PathBuf {
     let lib = library_dir();
     let out = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
     let status = Command::new("cc")
