@@ -28,11 +28,11 @@ use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::sync::atomic::{AtomicBool, AtomicPtr, AtomicU16, AtomicU64, Ordering};
 use std::sync::Mutex;
 
-pub type Handle = *mut c_void;
+pub(crate) type Handle = *mut c_void;
 
 /// The master's logger, callable from any thread by shared reference: how a refused
 /// reentrant or concurrent call reports itself while the instance's own logger is in use.
-pub type RefusalLog = Box<dyn Fn(Status, &str, &str) + Send + Sync>;
+pub(crate) type RefusalLog = Box<dyn Fn(Status, &str, &str) + Send + Sync>;
 
 /// A live instance, with what a refused call may read while another call borrows it.
 struct Entry {
@@ -118,7 +118,7 @@ fn split(handle: Handle) -> Option<(u32, u32)> {
 
 /// Registers a new component, which logs its refused calls through `refusal_log`; NULL if
 /// the table is full (a million live instances).
-pub fn register(component: Box<dyn Component>, refusal_log: RefusalLog) -> Handle {
+pub(crate) fn register(component: Box<dyn Component>, refusal_log: RefusalLog) -> Handle {
     let entry = Entry {
         standard: component.standard(),
         logs_errors: AtomicBool::new(component.logs_errors()),
@@ -352,7 +352,7 @@ fn free_slot(s: &'static Slot, index: u32, generation: u32) {
 
 /// Frees the component behind `handle` and the FMU states it made (later, if a call is
 /// using it: see the module's documentation); false if it is none.
-pub fn unregister(handle: Handle) -> bool {
+pub(crate) fn unregister(handle: Handle) -> bool {
     let Some((index, generation)) = split(handle) else {
         return false;
     };
@@ -386,7 +386,7 @@ pub fn unregister(handle: Handle) -> bool {
 /// Runs `f` on the component behind `handle`, catching panics; NULL, foreign or freed handles
 /// and instances of the other standard get `error` without anything being touched, and a
 /// component another call is using gets `error` with one message (module documentation).
-pub fn with(
+pub(crate) fn with(
     handle: Handle,
     standard: Standard,
     call: Call,
@@ -443,7 +443,7 @@ fn refuse_busy(reader: &Reader, standard: Standard, call: Call) -> Status {
 }
 
 /// The refusal of a NULL argument, which `what` names.
-pub fn null_arg(s: &mut dyn Component, call: Call, what: &str) -> Status {
+pub(crate) fn null_arg(s: &mut dyn Component, call: Call, what: &str) -> Status {
     s.refuse(call, &format!("{what} is NULL"))
 }
 
@@ -452,7 +452,7 @@ pub fn null_arg(s: &mut dyn Component, call: Call, what: &str) -> Status {
 ///
 /// # Safety
 /// `enter_event_mode` and `terminate_simulation` are NULL or writable.
-pub unsafe fn completed_integrator_step<B: From<bool>>(
+pub(crate) unsafe fn completed_integrator_step<B: From<bool>>(
     handle: Handle,
     standard: Standard,
     enter_event_mode: *mut B,
@@ -479,7 +479,7 @@ pub unsafe fn completed_integrator_step<B: From<bool>>(
 
 /// # Safety
 /// `p` is NULL or a NUL-terminated string.
-pub unsafe fn c_str<'a>(p: *const c_char) -> Option<&'a str> {
+pub(crate) unsafe fn c_str<'a>(p: *const c_char) -> Option<&'a str> {
     if p.is_null() {
         None
     } else {
@@ -492,7 +492,7 @@ pub unsafe fn c_str<'a>(p: *const c_char) -> Option<&'a str> {
 ///
 /// # Safety
 /// `p` points to `n` valid elements, or is NULL.
-pub unsafe fn slice<'a, T>(p: *const T, n: usize) -> Option<&'a [T]> {
+pub(crate) unsafe fn slice<'a, T>(p: *const T, n: usize) -> Option<&'a [T]> {
     if n == 0 {
         Some(&[])
     } else if p.is_null() {
@@ -505,7 +505,7 @@ pub unsafe fn slice<'a, T>(p: *const T, n: usize) -> Option<&'a [T]> {
 
 /// # Safety
 /// As for [`slice`], for writing.
-pub unsafe fn slice_mut<'a, T>(p: *mut T, n: usize) -> Option<&'a mut [T]> {
+pub(crate) unsafe fn slice_mut<'a, T>(p: *mut T, n: usize) -> Option<&'a mut [T]> {
     if n == 0 {
         Some(&mut [])
     } else if p.is_null() {
@@ -518,7 +518,7 @@ pub unsafe fn slice_mut<'a, T>(p: *mut T, n: usize) -> Option<&'a mut [T]> {
 
 // --- The FMU state registry ------------------------------------------------------------
 
-pub type BoxedState = Box<dyn Any + Send>;
+pub(crate) type BoxedState = Box<dyn Any + Send>;
 
 /// Every FMU state this library handed out and not yet freed, with the component that made
 /// it. The master holds an opaque handle, a number never handed out twice, not an address:
@@ -543,7 +543,7 @@ fn live_states() -> std::sync::MutexGuard<'static, LiveStates> {
 /// Runs `f` on the live state behind `handle`; None if there is none. The state is taken out
 /// of the registry while `f` runs and put back after, so the lock is not held across the
 /// instance's work (whose logger may call into this library again).
-pub fn with_state<R>(handle: Handle, f: impl FnOnce(&mut BoxedState) -> R) -> Option<R> {
+pub(crate) fn with_state<R>(handle: Handle, f: impl FnOnce(&mut BoxedState) -> R) -> Option<R> {
     let entry = {
         let mut live = live_states();
         let i = live.states.iter().position(|e| e.0 == handle as usize)?;
@@ -564,7 +564,7 @@ pub fn with_state<R>(handle: Handle, f: impl FnOnce(&mut BoxedState) -> R) -> Op
 }
 
 /// Hands a new state to the master, owned by component `c`.
-pub fn hand_out(c: Handle, state: BoxedState) -> Handle {
+pub(crate) fn hand_out(c: Handle, state: BoxedState) -> Handle {
     let mut live = live_states();
     let handle = live.next;
     live.next += 1;
@@ -573,7 +573,7 @@ pub fn hand_out(c: Handle, state: BoxedState) -> Handle {
 }
 
 /// Frees a live state; false (and nothing done) if `handle` is not one.
-pub fn take_back(handle: Handle) -> bool {
+pub(crate) fn take_back(handle: Handle) -> bool {
     let mut live = live_states();
     match live.states.iter().position(|e| e.0 == handle as usize) {
         Some(i) => {
@@ -599,7 +599,7 @@ fn free_states_of(c: Handle) {
     drop(mine);
 }
 
-pub const NOT_LIVE: &str =
+pub(crate) const NOT_LIVE: &str =
     "FMUstate is not a live FMU state of this library (freed, of a freed instance, or never one)";
 
 // --- The FMU-state calls, the same in both standards -----------------------------------
@@ -608,7 +608,7 @@ pub const NOT_LIVE: &str =
 ///
 /// # Safety
 /// `state` is NULL or writable.
-pub unsafe fn get_fmu_state(c: Handle, standard: Standard, state: *mut Handle) -> Status {
+pub(crate) unsafe fn get_fmu_state(c: Handle, standard: Standard, state: *mut Handle) -> Status {
     const C: Call = Call::GetFmuState;
     with(c, standard, C, |s| {
         if state.is_null() {
@@ -632,7 +632,7 @@ pub unsafe fn get_fmu_state(c: Handle, standard: Standard, state: *mut Handle) -
 }
 
 /// fmi2SetFMUstate / fmi3SetFMUState.
-pub fn set_fmu_state(c: Handle, standard: Standard, state: Handle) -> Status {
+pub(crate) fn set_fmu_state(c: Handle, standard: Standard, state: Handle) -> Status {
     const C: Call = Call::SetFmuState;
     with(c, standard, C, |s| {
         if state.is_null() {
@@ -646,7 +646,7 @@ pub fn set_fmu_state(c: Handle, standard: Standard, state: Handle) -> Status {
 ///
 /// # Safety
 /// `state` is NULL or points to a handle.
-pub unsafe fn free_fmu_state(c: Handle, standard: Standard, state: *mut Handle) -> Status {
+pub(crate) unsafe fn free_fmu_state(c: Handle, standard: Standard, state: *mut Handle) -> Status {
     const C: Call = Call::FreeFmuState;
     with(c, standard, C, |s| {
         // SAFETY: checked for NULL first; the master's.
@@ -665,7 +665,7 @@ pub unsafe fn free_fmu_state(c: Handle, standard: Standard, state: *mut Handle) 
 ///
 /// # Safety
 /// `size` is NULL or writable.
-pub unsafe fn serialized_size(
+pub(crate) unsafe fn serialized_size(
     c: Handle,
     standard: Standard,
     state: Handle,
@@ -692,7 +692,7 @@ pub unsafe fn serialized_size(
 ///
 /// # Safety
 /// `bytes` holds `size` writable bytes, or is NULL.
-pub unsafe fn serialize(
+pub(crate) unsafe fn serialize(
     c: Handle,
     standard: Standard,
     state: Handle,
@@ -728,7 +728,7 @@ pub unsafe fn serialize(
 ///
 /// # Safety
 /// `bytes` holds `size` bytes, or is NULL; `state` is NULL or writable.
-pub unsafe fn deserialize(
+pub(crate) unsafe fn deserialize(
     c: Handle,
     standard: Standard,
     bytes: *const u8,
