@@ -5,7 +5,7 @@
 mod workloads;
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use dropjump_fmu::fmi2::ffi::*;
+use dropjump_fmu::ffi::fmi2::*;
 use std::hint::black_box;
 use workloads::{
     drop_jump, model_exchange_drop_jump, model_exchange_muscle, started_muscle,
@@ -45,7 +45,7 @@ fn fmi3_and_model_exchange(c: &mut Criterion) {
     c.bench_function("MusculotendonUnit fmi3DoStep h=1e-4", |b| {
         b.iter(|| {
             let s = unsafe {
-                dropjump_fmu::fmi3::ffi::fmi3DoStep(
+                dropjump_fmu::ffi::fmi3::fmi3DoStep(
                     m,
                     t,
                     1e-4,
@@ -60,7 +60,7 @@ fn fmi3_and_model_exchange(c: &mut Criterion) {
             black_box(s)
         })
     });
-    unsafe { dropjump_fmu::fmi3::ffi::fmi3FreeInstance(m) };
+    unsafe { dropjump_fmu::ffi::fmi3::fmi3FreeInstance(m) };
     // One evaluation of the right-hand side as a master's integrator makes it: new states
     // (so nothing is cached), then the derivatives.
     let m = model_exchange_muscle();

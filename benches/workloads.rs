@@ -3,7 +3,7 @@
 //! (for callgrind and perf).
 
 use dropjump_fmu::coupling::{self, Port, Wiring};
-use dropjump_fmu::fmi2::ffi::*;
+use dropjump_fmu::ffi::fmi2::*;
 use dropjump_fmu::fmu::{foot_shank, musculotendon_unit};
 use std::ffi::CString;
 
@@ -52,7 +52,7 @@ pub fn started_muscle() -> Fmi2Component {
 /// The MT unit through FMI 3.0, in step mode as [`started_muscle`] is (length growing at
 /// 0.01 m/s: `der(l_MT)`, FMI 3.0's input derivative).
 pub fn started_muscle_fmi3() -> *mut std::ffi::c_void {
-    use dropjump_fmu::fmi3::ffi::*;
+    use dropjump_fmu::ffi::fmi3::*;
     let name = CString::new("bench3").unwrap();
     let token = CString::new(musculotendon_unit::interface::GUID).unwrap();
     let l = musculotendon_unit::interface::vr::L_MT;

@@ -72,8 +72,8 @@ fn other_interfaces(i: usize) {
         f.set_real(&[which.input()], &[3000.0]);
     }
     assert_eq!(f.exit(), OK, "{:?}", f.log());
-    let mut info = dropjump_fmu::fmi2::ffi::EventInfo::default();
-    unsafe { dropjump_fmu::fmi2::ffi::fmi2NewDiscreteStates(f.c, &mut info) };
+    let mut info = dropjump_fmu::ffi::fmi2::EventInfo::default();
+    unsafe { dropjump_fmu::ffi::fmi2::fmi2NewDiscreteStates(f.c, &mut info) };
     assert_eq!(f.enter_ct(), OK);
     for k in 1..4 {
         let (_, x) = f.states();

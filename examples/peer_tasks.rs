@@ -15,7 +15,7 @@
 #[allow(dead_code)]
 mod workloads;
 
-use dropjump_fmu::fmi2::ffi::*;
+use dropjump_fmu::ffi::fmi2::*;
 use dropjump_fmu::fmu::musculotendon_unit::interface::{vr, GUID};
 use std::time::Instant;
 

@@ -6,7 +6,7 @@
 #[allow(dead_code)]
 mod workloads;
 
-use dropjump_fmu::fmi2::ffi::*;
+use dropjump_fmu::ffi::fmi2::*;
 use std::hint::black_box;
 use workloads::{drop_jump, started_muscle};
 

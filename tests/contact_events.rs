@@ -10,7 +10,7 @@
 mod common;
 
 use common::*;
-use dropjump_fmu::fmi2::ffi::*;
+use dropjump_fmu::ffi::fmi2::*;
 
 const TERMINATED: i32 = 3;
 const LAST_SUCCESSFUL_TIME: i32 = 2;

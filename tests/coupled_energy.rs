@@ -11,7 +11,7 @@
 mod common;
 
 use common::*;
-use dropjump_fmu::fmi2::ffi::*;
+use dropjump_fmu::ffi::fmi2::*;
 
 fn vr(which: Which, name: &str) -> u32 {
     which

@@ -3,7 +3,7 @@
 //! layer and one model behind both ABIs, driven by the one coupling loop.
 
 use dropjump_fmu::coupling::{self, Port, Wiring};
-use dropjump_fmu::fmi3::ffi::*;
+use dropjump_fmu::ffi::fmi3::*;
 use dropjump_fmu::fmu::{foot_shank, musculotendon_unit};
 use dropjump_fmu::layer::instance::Model;
 use std::ffi::CString;

@@ -19,7 +19,7 @@ mod cases;
 mod common;
 
 use common::*;
-use dropjump_fmu::fmi2::ffi::*;
+use dropjump_fmu::ffi::fmi2::*;
 use dropjump_fmu::layer::variables::{Causality, Variability, Variable};
 use std::ffi::{c_char, c_int, c_uint, CString};
 use std::ptr::{null, null_mut};

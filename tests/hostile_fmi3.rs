@@ -24,7 +24,7 @@ mod common;
 mod fmi3;
 
 use common::{bad_states, nx, nz, state_name, CoSimFmu, Which, BOTH, DISCARD, ERROR, OK, WARNING};
-use dropjump_fmu::fmi3::ffi::*;
+use dropjump_fmu::ffi::fmi3::*;
 use dropjump_fmu::layer::variables::Kind;
 use fmi3::*;
 use std::ffi::{c_char, c_void};
@@ -1412,7 +1412,7 @@ fn fmi3_handle(w: Which, iface: Iface) {
     let input = w.input();
     let vr = w.real_vrs();
     let mut unnamed = Vec::new();
-    use dropjump_fmu::fmi2::ffi as f2;
+    use dropjump_fmu::ffi::fmi2 as f2;
     let calls: Vec<(&str, Box<dyn Fn() -> i32>)> = unsafe {
         vec![
             (

@@ -24,7 +24,7 @@ mod common;
 mod me;
 
 use common::*;
-use dropjump_fmu::fmi2::ffi::*;
+use dropjump_fmu::ffi::fmi2::*;
 use me::*;
 use std::ffi::c_char;
 use std::ptr::{null, null_mut};

@@ -3,8 +3,8 @@
 //! FMU accepted is restorable, FMI 3.0's last event time goes with an FMU state, and in
 //! initialization mode the states read are the start the outputs show.
 
-use dropjump_fmu::fmi2::ffi::*;
-use dropjump_fmu::fmi3::ffi::*;
+use dropjump_fmu::ffi::fmi2::*;
+use dropjump_fmu::ffi::fmi3::*;
 use dropjump_fmu::fmu::foot_shank::interface::{vr as leg_vr, GUID as LEG};
 use dropjump_fmu::fmu::musculotendon_unit::interface::{vr, GUID as MUSCLE};
 use dropjump_fmu::musculotendon::MIN_ACTIVATION;

@@ -98,7 +98,7 @@ fn a_stale_state_handle_never_reaches_a_newer_state() {
 /// live states.
 #[test]
 fn a_logger_may_call_state_functions_from_within_a_state_call() {
-    use dropjump_fmu::fmi2::ffi::*;
+    use dropjump_fmu::ffi::fmi2::*;
     use std::ffi::{c_char, c_int, c_void};
     use std::sync::atomic::{AtomicI32, Ordering};
 

@@ -5,7 +5,7 @@
 #![allow(dead_code)]
 
 use crate::common::{nx, CoSimFmu, Entry, Which, OK, WARNING};
-use dropjump_fmu::fmi3::ffi::*;
+use dropjump_fmu::ffi::fmi3::*;
 use std::ffi::{c_char, c_void, CStr, CString};
 use std::ptr::{null, null_mut};
 use std::sync::Mutex;

@@ -5,7 +5,7 @@
 #![allow(dead_code)]
 
 use crate::common::*;
-use dropjump_fmu::fmi2::ffi::*;
+use dropjump_fmu::ffi::fmi2::*;
 
 pub const ME: i32 = 0;
 pub const CS: i32 = 1;

@@ -11,7 +11,7 @@ pub mod state_checks;
 pub use state_checks::CoSimFmu;
 
 use dropjump_fmu::coupling::{self, Port, Wiring};
-use dropjump_fmu::fmi2::ffi::*;
+use dropjump_fmu::ffi::fmi2::*;
 use dropjump_fmu::fmu::{FootShank, MusculotendonUnit};
 use dropjump_fmu::layer::instance::Model;
 use dropjump_fmu::layer::variables::{Causality, Kind, ModelInfo, Variable};
