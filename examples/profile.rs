@@ -4,7 +4,7 @@
 
 use dropjump_testkit::workloads;
 
-use dropjump_fmu::fmi2::ffi::*;
+use dropjump_fmu::ffi::fmi2::*;
 use std::hint::black_box;
 use workloads::{drop_jump, started_muscle};
 

@@ -1,12 +1,14 @@
 //! Stålbom's (2008) musculotendon unit and foot–shank model, as FMI 2.0 and FMI 3.0 FMUs
 //! for co-simulation and model exchange.
 //!
-//! The physics is the `dropjump-physics` crate, which knows nothing of FMI; `layer` is the one FMI layer (state machine, checks, serialized state); `fmu`
-//! binds each model to its model description; `fmi2` and `fmi3` are the thin C ABIs over
-//! the layer, sharing `abi` (the only `unsafe` code).
-mod abi;
-pub mod fmi2;
-pub mod fmi3;
+//! The physics is the `dropjump-physics` crate, which knows nothing of FMI; `layer` is the
+//! one FMI layer (state machine, checks, serialized state); `fmu` binds each model to its
+//! model description; `ffi` holds the C ABIs of FMI 2.0 (`ffi::fmi2`) and FMI 3.0
+//! (`ffi::fmi3`) over the layer, the only module allowed `unsafe`.
+#![deny(unsafe_code)]
+
+#[allow(unsafe_code)]
+pub mod ffi;
 pub mod fmu;
 pub mod layer;
 

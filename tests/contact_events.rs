@@ -9,7 +9,7 @@
 
 
 use dropjump_testkit::*;
-use dropjump_fmu::fmi2::ffi::*;
+use dropjump_fmu::ffi::fmi2::*;
 
 const TERMINATED: i32 = 3;
 const LAST_SUCCESSFUL_TIME: i32 = 2;

@@ -10,7 +10,7 @@
 
 
 use dropjump_testkit::*;
-use dropjump_fmu::fmi2::ffi::*;
+use dropjump_fmu::ffi::fmi2::*;
 
 fn vr(which: Which, name: &str) -> u32 {
     which

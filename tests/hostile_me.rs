@@ -21,7 +21,7 @@ use dropjump_testkit::cases;
 use dropjump_testkit::me;
 
 use dropjump_testkit::*;
-use dropjump_fmu::fmi2::ffi::*;
+use dropjump_fmu::ffi::fmi2::*;
 use me::*;
 use std::ffi::c_char;
 use std::ptr::{null, null_mut};

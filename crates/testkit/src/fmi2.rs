@@ -5,7 +5,7 @@
 //! callback records each message per instance, so a test can assert what the FMU said.
 use crate::state_checks::CoSimFmu;
 use dropjump_coupling::{self as coupling, Port};
-use dropjump_fmu::fmi2::ffi::*;
+use dropjump_fmu::ffi::fmi2::*;
 use dropjump_fmu::fmu::{FootShank, MusculotendonUnit};
 use dropjump_fmu::layer::instance::Model;
 use dropjump_fmu::layer::variables::{Causality, Kind, ModelInfo, Variable};

@@ -9,7 +9,7 @@
 //! A step may well return fmi2Discard or fmi2Error: what is checked is that nothing breaks.
 
 use crate::*;
-use dropjump_fmu::fmi2::ffi::*;
+use dropjump_fmu::ffi::fmi2::*;
 use std::collections::BTreeSet;
 use std::sync::atomic::{AtomicBool, Ordering};
 

@@ -3,7 +3,7 @@
 //! a test can compare bit for bit.
 
 use crate::*;
-use dropjump_fmu::fmi2::ffi::*;
+use dropjump_fmu::ffi::fmi2::*;
 
 pub const ME: i32 = 0;
 pub const CS: i32 = 1;
