@@ -11,7 +11,6 @@
 //! fails. Each input is written to target/fuzz-current-input before it runs, so an abort
 //! leaves it behind.
 
-
 use dropjump_testkit::fuzz::{install_panic_hook, run, Coverage};
 use dropjump_testkit::Rng;
 use std::path::{Path, PathBuf};

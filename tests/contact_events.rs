@@ -7,9 +7,8 @@
 //! Reference times are from `tests/python/leg_reference.py` (an independent Lagrangian,
 //! scipy DOP853 at rtol 1e-12 with event location); `test_footshank_contact.py` recomputes them.
 
-
-use dropjump_testkit::*;
 use dropjump_fmu::ffi::fmi2::*;
+use dropjump_testkit::*;
 
 const TERMINATED: i32 = 3;
 const LAST_SUCCESSFUL_TIME: i32 = 2;

@@ -8,9 +8,8 @@
 //! The leg side (E_kin, E_pot, conservation with a spring for a muscle) is tested in
 //! `tests/contact_events.rs`.
 
-
-use dropjump_testkit::*;
 use dropjump_fmu::ffi::fmi2::*;
+use dropjump_testkit::*;
 
 fn vr(which: Which, name: &str) -> u32 {
     which

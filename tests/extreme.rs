@@ -3,11 +3,10 @@
 //! finite, forces non-negative and physically bounded, the leg's angles inside its geometry.
 //! What the FMUs do at the edges is printed (run with --nocapture).
 
-
-use dropjump_testkit::*;
-use dropjump_physics::curves::Tendon;
 use dropjump_fmu::fmu::{foot_shank, musculotendon_unit};
+use dropjump_physics::curves::Tendon;
 use dropjump_physics::musculotendon::Parameters;
+use dropjump_testkit::*;
 
 fn mt_params() -> Parameters {
     use musculotendon_unit::interface::start;

@@ -2,9 +2,8 @@
 //! serialized and deserialized (in the same or another instance), replays the rest of a run
 //! bit for bit; so does the coupled drop jump with both states restored.
 
-
-use dropjump_testkit::*;
 use dropjump_coupling::Coupling;
+use dropjump_testkit::*;
 
 const H: f64 = 1e-3;
 

@@ -1,7 +1,6 @@
 //! The fuzz corpus (fuzz/corpus) and every input that once broke a property
 //! (fuzz/regressions) replay without breaking one. The fuzzer itself is examples/fuzz_calls.rs.
 
-
 use dropjump_testkit::fuzz::{install_panic_hook, run, Coverage};
 
 #[test]

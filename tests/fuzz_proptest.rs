@@ -4,7 +4,6 @@
 //! failing input and keeps it in `proptest-regressions/`; the time-budgeted, corpus-keeping
 //! fuzzer runs in CI after the tests (scripts/test.sh).
 
-
 use dropjump_testkit::fuzz::{install_panic_hook, run, Coverage};
 use proptest::prelude::*;
 

@@ -16,9 +16,9 @@
 
 use dropjump_testkit::cases;
 
-use dropjump_testkit::*;
 use dropjump_fmu::ffi::fmi2::*;
 use dropjump_fmu::layer::variables::{Causality, Variability, Variable};
+use dropjump_testkit::*;
 use std::ffi::{c_char, c_int, c_uint, CString};
 use std::ptr::{null, null_mut};
 

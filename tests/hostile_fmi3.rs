@@ -20,9 +20,11 @@
 use dropjump_testkit::cases;
 use dropjump_testkit::fmi3;
 
-use dropjump_testkit::{bad_states, nx, nz, state_name, CoSimFmu, Which, BOTH, DISCARD, ERROR, OK, WARNING};
 use dropjump_fmu::ffi::fmi3::*;
 use dropjump_fmu::layer::variables::Kind;
+use dropjump_testkit::{
+    bad_states, nx, nz, state_name, CoSimFmu, Which, BOTH, DISCARD, ERROR, OK, WARNING,
+};
 use fmi3::*;
 use std::ffi::{c_char, c_void};
 use std::ptr::{null, null_mut};
@@ -1365,7 +1367,8 @@ fn fmi2_handle(w: Which, iface: Iface) {
         Iface::Me => {
             let book = dropjump_testkit::new_book();
             let cb = dropjump_testkit::callbacks(&*book);
-            let c = dropjump_testkit::instantiate_raw(Some("me"), 0, Some(w.info().guid), Some(&cb));
+            let c =
+                dropjump_testkit::instantiate_raw(Some("me"), 0, Some(w.info().guid), Some(&cb));
             Fmu {
                 c,
                 which: w,

@@ -20,8 +20,8 @@
 use dropjump_testkit::cases;
 use dropjump_testkit::me;
 
-use dropjump_testkit::*;
 use dropjump_fmu::ffi::fmi2::*;
+use dropjump_testkit::*;
 use me::*;
 use std::ffi::c_char;
 use std::ptr::{null, null_mut};

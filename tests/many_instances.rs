@@ -2,7 +2,6 @@
 //! thread on several threads, each with its own input. Every trajectory is bit for bit the
 //! one a single instance alone in the process computes.
 
-
 use dropjump_testkit::*;
 
 const STEPS: usize = 100;

@@ -3,9 +3,8 @@
 //! the work done on the unit and by its CE against the energy it stores, and slack and zero
 //! activation as ordinary use.
 
-
-use dropjump_testkit::*;
 use dropjump_physics::musculotendon::MIN_ACTIVATION;
+use dropjump_testkit::*;
 
 const TAU_ACT: f64 = 0.010;
 const TAU_DEACT: f64 = 0.040;

@@ -73,7 +73,10 @@ impl Record {
     fn to_csv(&self) -> String {
         let mut out = format!("time,{}\n", self.names.join(","));
         for (t, v) in &self.rows {
-            let row: Vec<String> = std::iter::once(t).chain(v).map(|x| format!("{x:.16e}")).collect();
+            let row: Vec<String> = std::iter::once(t)
+                .chain(v)
+                .map(|x| format!("{x:.16e}"))
+                .collect();
             out += &row.join(",");
             out.push('\n');
         }
@@ -83,7 +86,10 @@ impl Record {
     /// Every value against the reference file `tests/data/muscle_defaults/NAME.csv`; the
     /// failure names each variable that differs, where first and by how much.
     fn assert_matches_reference(&self, name: &str) {
-        let path = format!("{}/tests/data/muscle_defaults/{name}.csv", env!("CARGO_MANIFEST_DIR"));
+        let path = format!(
+            "{}/tests/data/muscle_defaults/{name}.csv",
+            env!("CARGO_MANIFEST_DIR")
+        );
         if std::env::var_os("RECORD_REFERENCE").is_some() {
             std::fs::write(&path, self.to_csv()).unwrap();
             return;
@@ -95,10 +101,20 @@ impl Record {
         let reference: Vec<Vec<f64>> = lines
             .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
             .collect();
-        assert_eq!(reference.len(), self.rows.len(), "{name}: communication points");
+        assert_eq!(
+            reference.len(),
+            self.rows.len(),
+            "{name}: communication points"
+        );
         let mut differences = Vec::new();
         for (j, variable) in header.iter().enumerate() {
-            let got = |i: usize| if j == 0 { self.rows[i].0 } else { self.rows[i].1[j - 1] };
+            let got = |i: usize| {
+                if j == 0 {
+                    self.rows[i].0
+                } else {
+                    self.rows[i].1[j - 1]
+                }
+            };
             let differs = |i: usize| got(i).to_bits() != reference[i][j].to_bits();
             if let Some(i) = (0..reference.len()).find(|&i| differs(i)) {
                 let count = (0..reference.len()).filter(|&i| differs(i)).count();
@@ -124,10 +140,15 @@ impl Record {
 fn drop_jump_record() -> Record {
     let mut record = Record::new(&[]);
     let mut t = 0.0;
-    drop_jump(2200, 1e-4, |_| {}, |_, mus| {
-        record.add(t, mus);
-        t += 1e-4;
-    });
+    drop_jump(
+        2200,
+        1e-4,
+        |_| {},
+        |_, mus| {
+            record.add(t, mus);
+            t += 1e-4;
+        },
+    );
     record
 }
 

@@ -1,10 +1,9 @@
 //! Every named muscle set, held isometric at its optimal length through the C ABI: the force
 //! is F_iso · cos φ_opt times the curves' values there, computed here from the curves alone.
 
-
-use dropjump_testkit::*;
 use dropjump_physics::curves::{Curve, ForceLength, ParallelElastic, SeriesElastic, Tendon};
 use dropjump_physics::muscle_sets::{MuscleSet, SETS};
+use dropjump_testkit::*;
 
 /// The unit at full activation, at rest, with its CE at the peak of the force–length curve
 /// (λ_CE,opt = 0.71545): the CE force is the peak, the SE carries it, λ_M = λ_CE + λ_SE

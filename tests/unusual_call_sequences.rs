@@ -2,7 +2,6 @@
 //! being set, an input derivative before the first length, an overflowing output derivative,
 //! a stale FMU-state handle, a logger that calls state functions from within a state call.
 
-
 use dropjump_testkit::*;
 
 /// A state serialized before initialization, with parameters that are inconsistent for the

@@ -319,7 +319,11 @@ fn sensitivity(jump: Jump, fraction: f64, metric: &str, jobs: Option<u16>) -> Re
         &swings.rows,
     )?;
     if !swings.stopped.is_empty() {
-        say!("the tornado chart leaves out {} runs that stopped early: {}", swings.stopped.len(), swings.stopped.join(", "));
+        say!(
+            "the tornado chart leaves out {} runs that stopped early: {}",
+            swings.stopped.len(),
+            swings.stopped.join(", ")
+        );
     }
     // The data behind the chart, beside it, in the order drawn (top first).
     let mut data = format!("parameter,change_at_minus,change_at_plus\n");
@@ -434,7 +438,8 @@ fn muscle_list() -> String {
             m.source
         );
     }
-    out += "Every set runs on the thesis' curves (Eqs. 10-15), whose tendon strain at F_iso is 3.0 % \
+    out +=
+        "Every set runs on the thesis' curves (Eqs. 10-15), whose tendon strain at F_iso is 3.0 % \
             whatever the source states; --scenario physical lands inside the published ranges \
             only with the sets marked yes (a single soleus lets the heel down; docs/study.md).\n";
     out

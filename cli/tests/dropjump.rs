@@ -473,13 +473,20 @@ fn a_physical_study_says_why_a_run_stopped_and_its_tornado_leaves_the_run_out() 
         &["--scenario", "physical", "--metric", "peak_F_MT_N"],
     );
     let stdout = String::from_utf8_lossy(&done.stdout);
-    assert!(done.status.success(), "{}", String::from_utf8_lossy(&done.stderr));
+    assert!(
+        done.status.success(),
+        "{}",
+        String::from_utf8_lossy(&done.stderr)
+    );
     let csv = std::fs::read_to_string(dir.join("sensitivity.csv")).unwrap();
     let mut lines = csv.lines();
     let header = csv_cells(lines.next().unwrap());
     let rows: Vec<Vec<String>> = lines.map(csv_cells).collect();
     let col = |name: &str| header.iter().position(|h| h == name).unwrap();
-    let stopped: Vec<&Vec<String>> = rows.iter().filter(|r| !r[col("stopped")].is_empty()).collect();
+    let stopped: Vec<&Vec<String>> = rows
+        .iter()
+        .filter(|r| !r[col("stopped")].is_empty())
+        .collect();
     assert!(!stopped.is_empty(), "some physical runs stop early");
     for row in &stopped {
         let why = &row[col("stopped")];
@@ -495,7 +502,10 @@ fn a_physical_study_says_why_a_run_stopped_and_its_tornado_leaves_the_run_out() 
         .iter()
         .find(|r| r[0] == "muscle.l_T0" && r[1].parse::<f64>().unwrap() > 0.22)
         .unwrap();
-    assert!(tendon[col("stopped")].contains("heel contact"), "{tendon:?}");
+    assert!(
+        tendon[col("stopped")].contains("heel contact"),
+        "{tendon:?}"
+    );
     // The tornado leaves each stopped run out (NaN) and says so.
     let tornado = std::fs::read_to_string(dir.join("tornado.csv")).unwrap();
     for row in &stopped {
@@ -505,7 +515,11 @@ fn a_physical_study_says_why_a_run_stopped_and_its_tornado_leaves_the_run_out() 
             .find(|b| b[0] == row[0])
             .unwrap();
         let below = row[1].parse::<f64>().unwrap()
-            < rows.iter().filter(|r| r[0] == row[0]).map(|r| r[1].parse::<f64>().unwrap()).fold(f64::NEG_INFINITY, f64::max);
+            < rows
+                .iter()
+                .filter(|r| r[0] == row[0])
+                .map(|r| r[1].parse::<f64>().unwrap())
+                .fold(f64::NEG_INFINITY, f64::max);
         let drawn = if below { &bar[1] } else { &bar[2] };
         assert_eq!(drawn, "NaN", "{}: {bar:?}", row[0]);
     }
@@ -517,7 +531,12 @@ fn a_physical_study_says_why_a_run_stopped_and_its_tornado_leaves_the_run_out() 
             Err(_) => continue,
         };
         let share = &row[col("elastic_share")];
-        assert_eq!(share.is_empty(), work < 1.0, "{}: {work} J, share {share:?}", row[0]);
+        assert_eq!(
+            share.is_empty(),
+            work < 1.0,
+            "{}: {work} J, share {share:?}",
+            row[0]
+        );
     }
 }
 
@@ -984,7 +1003,11 @@ fn the_sets_marked_physical_are_those_the_physical_scenario_runs_inside_its_rang
             .lines()
             .find(|l| l.split_whitespace().next() == Some(set.name))
             .unwrap_or_else(|| panic!("{} not listed: {list}", set.name));
-        assert!(row.trim_end().ends_with(if set.physical { "yes" } else { "no" }), "{row}");
+        assert!(
+            row.trim_end()
+                .ends_with(if set.physical { "yes" } else { "no" }),
+            "{row}"
+        );
         let speed = format!("{} ({:>4})", set.v_max(), set.max_contraction_velocity);
         assert!(row.contains(&speed), "{row} lacks {speed}");
     }

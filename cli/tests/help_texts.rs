@@ -38,7 +38,11 @@ fn files(dir: &Path) -> BTreeSet<String> {
             if p.is_dir() {
                 stack.push(p);
             } else {
-                let rel = p.strip_prefix(dir).unwrap().to_string_lossy().replace('\\', "/");
+                let rel = p
+                    .strip_prefix(dir)
+                    .unwrap()
+                    .to_string_lossy()
+                    .replace('\\', "/");
                 found.insert(rel);
             }
         }
@@ -81,7 +85,10 @@ fn assert_help_names_the_files(command: &str, help: &str, written: &BTreeSet<Str
         );
     }
     for name in names.iter().filter(|n| !n.contains('*')) {
-        assert!(written.contains(name), "{command}'s help names {name}, which it did not write");
+        assert!(
+            written.contains(name),
+            "{command}'s help names {name}, which it did not write"
+        );
     }
 }
 
@@ -107,8 +114,13 @@ fn the_help_and_fmus_readme_name_the_versions_interfaces_and_files_the_packager_
         .filter(|f| f.ends_with(".fmu") || f.ends_with(".ssp"))
         .cloned()
         .collect();
-    assert_eq!(named(&package_help, &[".fmu", ".ssp"]), fmus, "{package_help}");
-    let readme = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../fmus/README.md")).unwrap();
+    assert_eq!(
+        named(&package_help, &[".fmu", ".ssp"]),
+        fmus,
+        "{package_help}"
+    );
+    let readme =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../fmus/README.md")).unwrap();
     let table: Vec<&str> = readme.lines().filter(|l| l.starts_with("| `")).collect();
     let in_readme: BTreeSet<String> = table
         .iter()
@@ -117,12 +129,25 @@ fn the_help_and_fmus_readme_name_the_versions_interfaces_and_files_the_packager_
     assert_eq!(in_readme, fmus, "fmus/README.md's table");
     for fmu in fmus.iter().filter(|f| f.ends_with(".fmu")) {
         let md = model_description(&dir.join(fmu));
-        let version = if fmu.starts_with("fmi3/") { "3.0" } else { "2.0" };
+        let version = if fmu.starts_with("fmi3/") {
+            "3.0"
+        } else {
+            "2.0"
+        };
         assert!(md.contains(&format!("fmiVersion=\"{version}\"")), "{fmu}");
-        assert!(md.contains("<ModelExchange") && md.contains("<CoSimulation"), "{fmu}");
+        assert!(
+            md.contains("<ModelExchange") && md.contains("<CoSimulation"),
+            "{fmu}"
+        );
         let row = table
             .iter()
-            .find(|r| r.split(" | ").next().unwrap().contains(fmu.rsplit('/').next().unwrap()) && r.contains(version))
+            .find(|r| {
+                r.split(" | ")
+                    .next()
+                    .unwrap()
+                    .contains(fmu.rsplit('/').next().unwrap())
+                    && r.contains(version)
+            })
             .unwrap_or_else(|| panic!("fmus/README.md has no row of {fmu} as FMI {version}"));
         assert!(row.contains("co-simulation and model exchange"), "{row}");
     }
@@ -139,11 +164,17 @@ fn each_commands_help_names_the_files_it_writes() {
     let cases: [(&str, &[&str]); 3] = [
         ("dropjump", &["--duration", "0.05"]),
         ("sensitivity", &["--duration", "0.02", "--jobs", "2"]),
-        ("optimize", &["--scenario", "physical", "--evaluations", "60"]),
+        (
+            "optimize",
+            &["--scenario", "physical", "--evaluations", "60"],
+        ),
     ];
     for (command, args) in cases {
         let help = run(&[command, "--help"]);
-        assert!(help.contains("the files the command writes"), "{command}: --out");
+        assert!(
+            help.contains("the files the command writes"),
+            "{command}: --out"
+        );
         let out = scratch(command);
         let mut full = vec![command, "--fmus", fmus, "--out", out.to_str().unwrap()];
         full.extend(args);

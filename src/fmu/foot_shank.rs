@@ -1,14 +1,14 @@
 //! `FootShank.fmu`: the leg of `dropjump_physics::foot_shank` behind the FMI layer.
 
 use super::domain::Domain;
-use dropjump_physics::foot_shank::{
-    Acceleration, ContactEnd, Kinematics, Leg, MusclePath, OutOfReach, Reached, Segments,
-    StepFailure, StepStart, Stepped, TorqueModel, EVENT_TIME_RESOLUTION, SOLE_OFFSET,
-};
 use crate::layer::calls::Interface;
 use crate::layer::instance::{first_non_finite_output, EventOutcome, Model, StepError};
 use crate::layer::state;
 use crate::layer::variables::ModelInfo;
+use dropjump_physics::foot_shank::{
+    Acceleration, ContactEnd, Kinematics, Leg, MusclePath, OutOfReach, Reached, Segments,
+    StepFailure, StepStart, Stepped, TorqueModel, EVENT_TIME_RESOLUTION, SOLE_OFFSET,
+};
 use dropjump_physics::ode::{Integrator, QuickTrials};
 
 pub mod interface {

@@ -1,11 +1,11 @@
 //! `MusculotendonUnit.fmu`: the MT unit of `dropjump_physics::musculotendon` behind the FMI layer.
 
 use super::domain::Domain;
-use dropjump_physics::curves::{Curve, ParallelElastic, Tendon};
 use crate::layer::calls::Interface;
 use crate::layer::instance::{first_non_finite_output, Model, StepError};
 use crate::layer::state;
 use crate::layer::variables::ModelInfo;
+use dropjump_physics::curves::{Curve, ParallelElastic, Tendon};
 use dropjump_physics::musculotendon::{
     balanced_configuration, configuration, isometric_equilibrium, ActivationDynamics,
     Configuration, EquilibriumError, LinearInput, Musculotendon, Parameters, MIN_ACTIVATION,

@@ -47,7 +47,6 @@ impl Phase {
     }
 }
 
-
 /// FMI 2.0 or FMI 3.0: which names the messages use.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Standard {

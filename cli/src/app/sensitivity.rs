@@ -169,11 +169,7 @@ pub fn csv(cases: &[Case], outcomes: &[Outcome]) -> String {
 /// The change of `field` from the baseline at −fraction and at +fraction, per parameter;
 /// NaN where a run failed, stopped before its end (its field would be of a shorter run) or
 /// the field is empty. Also the runs left out for stopping, as "parameter −" or "+".
-pub fn swings(
-    cases: &[Case],
-    outcomes: &[Outcome],
-    field: &str,
-) -> Result<Swings, String> {
+pub fn swings(cases: &[Case], outcomes: &[Outcome], field: &str) -> Result<Swings, String> {
     let k = FIELDS
         .iter()
         .position(|f| *f == field && *f != "stopped")

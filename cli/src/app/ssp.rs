@@ -12,8 +12,8 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use super::package::{escape, write_zip, ZipEntry};
-use dropjump_physics::muscle_sets::{self, MuscleSet};
 pub use dropjump_modeldesc::ssp::{Interface, ScalarVariable, Unit};
+use dropjump_physics::muscle_sets::{self, MuscleSet};
 
 /// File name of the package in the output directory.
 pub const SSP_FILE: &str = "DropJump.ssp";

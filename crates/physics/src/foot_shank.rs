@@ -567,7 +567,9 @@ impl Leg {
         trials: QuickTrials,
         watch_contact: bool,
     ) -> Result<Stepped, StepFailure> {
-        let StepStart { t, y: y0, dy: dy0, .. } = *start;
+        let StepStart {
+            t, y: y0, dy: dy0, ..
+        } = *start;
         if watch_contact {
             // A force set since the last step may end the contact before the step begins.
             let k0 = match start.kinematics {

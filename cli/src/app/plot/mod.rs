@@ -187,7 +187,15 @@ pub fn write_figures(
         };
         let marker = run.end.as_ref().map(|(t, what)| (*t, what.as_str()));
         guarded(fig.file, || {
-            line_chart(&path, &title, "Time [s]", fig.y_label, &time, &series, marker)
+            line_chart(
+                &path,
+                &title,
+                "Time [s]",
+                fig.y_label,
+                &time,
+                &series,
+                marker,
+            )
         })?;
         // What is drawn, beside the figure: time, then each series as plotted.
         let mut data = Table::new(
@@ -372,7 +380,7 @@ mod tests {
             &Leg::thesis(TorqueModel::Thesis),
             &RunLabel::default(),
         )
-            .expect("figures written");
+        .expect("figures written");
         let expected = [
             "fig16_angles.png",
             "fig17_moment_arm.png",

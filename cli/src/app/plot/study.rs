@@ -45,7 +45,11 @@ pub fn tornado(
     let (root, below) = whole.split_vertically(height - note_height);
     for (i, line) in note_lines.iter().enumerate() {
         below
-            .draw_text(line, &text_style(14.0, Pos::new(HPos::Left, VPos::Top)), (16, 20 * i as i32))
+            .draw_text(
+                line,
+                &text_style(14.0, Pos::new(HPos::Left, VPos::Top)),
+                (16, 20 * i as i32),
+            )
             .map_err(|e| err(&e))?;
     }
     let mut chart = ChartBuilder::on(&root)
