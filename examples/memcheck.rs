@@ -39,17 +39,17 @@ fn cycle(i: usize) {
     assert_eq!(s, OK);
     assert_eq!(f.set_state(st2), OK);
     f.free_state(st2);
-    if i % 7 != 0 {
+    if !i.is_multiple_of(7) {
         f.free_state(st);
     } // else fmi2FreeInstance must free it (FMI 2.0: it frees all the memory allocated)
       // Refused calls: each formats and logs a message.
     assert_eq!(f.set_real(&[9999], &[1.0]), ERROR);
     assert_eq!(f.deserialize(&blob[..blob.len() / 2]).0, ERROR);
     assert_eq!(f.enter(), ERROR);
-    if i % 3 == 0 {
+    if i.is_multiple_of(3) {
         assert_eq!(f.terminate(), OK);
     }
-    if i % 5 == 0 {
+    if i.is_multiple_of(5) {
         assert_eq!(f.reset(), OK);
     }
 }
@@ -87,7 +87,7 @@ fn other_interfaces(i: usize) {
         f.free_state(st);
     }
     drop(f);
-    let iface = if (i / 2) % 2 == 0 {
+    let iface = if (i / 2).is_multiple_of(2) {
         Iface::Cs
     } else {
         Iface::Me

@@ -24,6 +24,9 @@ if [ $((${#need[@]} + ${#bare[@]})) -gt 0 ]; then
   [ ${#need[@]} -eq 0 ] || DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq "${need[@]}" >/dev/null
   [ ${#bare[@]} -eq 0 ] || DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${bare[@]}" >/dev/null
 fi
+# rustfmt and clippy, which scripts/test.sh runs first.
+cargo fmt --version >/dev/null 2>&1 && cargo clippy --version >/dev/null 2>&1 \
+  || rustup component add rustfmt clippy
 # The standard library for the win64 cross build (the linker is mingw-w64's, above).
 libdir=$(rustc --print target-libdir --target x86_64-pc-windows-gnu 2>/dev/null || true)
 ls "$libdir"/libstd-* >/dev/null 2>&1 || rustup target add x86_64-pc-windows-gnu

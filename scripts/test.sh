@@ -1,11 +1,14 @@
 #!/usr/bin/env bash
-# Every test: Rust unit and integration tests, then the Python suite against the packaged FMUs,
-# then the fuzzer for a fixed budget and the memory check at the full counts (about 1 min).
+# Every test: formatting and lints, the Rust unit and integration tests of every workspace
+# member, then the Python suite against the packaged FMUs, the docs' commands, the fuzzer for
+# a fixed budget and the memory check at the full counts (about 1 min).
 #   FUZZ_SECONDS=600 bash scripts/test.sh                     # a longer fuzzing budget
 #   MEMCHECK_CYCLES=2000 MEMCHECK_STEPS=200000 bash scripts/test.sh   # a quicker memory check
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
+cargo fmt --all --check
+cargo clippy --workspace --all-targets -q -- -D warnings
 cargo build --release
 cargo run --release -q -- package
 # Includes tests/hostile.rs (one process per case), state replay, many instances, extreme use

@@ -384,7 +384,7 @@ fn a_force_that_makes_the_ground_pull_ends_the_contact_at_the_start_of_the_step(
 /// terminated, state kept), and with OK every output is finite and the contact still on.
 #[test]
 fn random_runs_with_contact_events_keep_the_contract() {
-    let mut rng = Rng(0x5eed_1eaf_0ff5_e7);
+    let mut rng = Rng(0x005e_ed1e_af0f_f5e7);
     let (mut lift_offs, mut heels) = (0, 0);
     for run in 0..300 {
         let force = [0.0, 1000.0, 3000.0, 6000.0, 9000.0, 2e4, -2e4][rng.below(7)];

@@ -392,7 +392,7 @@ fn the_coupled_drop_jump_in_a_million_steps_stays_in_the_geometry() {
         |_| {},
         |leg, mus| {
             lowest = lowest.min(get(leg, "footAngle"));
-            if points % 20_000 == 0 || points == n {
+            if points.is_multiple_of(20_000) || points == n {
                 let when = format!("point {points}");
                 assert_leg_in_geometry(leg, &when);
                 assert_mt_physical(mus, &when);

@@ -875,7 +875,12 @@ fn step_below_time_resolution(w: Which) {
     };
     let mut f = Fmu::new(w);
     start(&mut f);
-    assert_eq!(1e12 + 1e-5, 1e12);
+    let (t, h) = (std::hint::black_box(1e12), 1e-5);
+    assert_eq!(
+        t + h,
+        t,
+        "a step of {h} s is below the time's resolution at {t} s"
+    );
     assert_refused(&mut f, &["fmi2DoStep", "resolution"], |f| f.do_step(1e-5));
     // A step the time can resolve is fine there.
     let mut g = Fmu::new(w);

@@ -1117,8 +1117,8 @@ fn counts(w: Which, iface: Iface, function: &str, nvr: usize, nvalues: usize) {
         v.resize(2, v[0]);
         v
     };
-    let reals = vec![w.input(), w.input()];
-    let outs = vec![output_of(w), output_of(w)];
+    let reals = [w.input(), w.input()];
+    let outs = [output_of(w), output_of(w)];
     let ints = pick(Kind::Integer, 9999);
     let enums = pick(Kind::Enumeration, 9999);
     let bools = pick(Kind::Boolean, 9999);
@@ -1403,6 +1403,9 @@ fn fmi2_handle(w: Which, iface: Iface) {
     );
 }
 
+/// A call by its function's name.
+type NamedCall = (&'static str, Box<dyn Fn() -> i32>);
+
 /// An FMI 3.0 instance handle given to FMI 2.0 functions: fmi2Error, a message naming the
 /// fmi2 function, nothing changed.
 fn fmi3_handle(w: Which, iface: Iface) {
@@ -1413,7 +1416,7 @@ fn fmi3_handle(w: Which, iface: Iface) {
     let vr = w.real_vrs();
     let mut unnamed = Vec::new();
     use dropjump_fmu::ffi::fmi2 as f2;
-    let calls: Vec<(&str, Box<dyn Fn() -> i32>)> = unsafe {
+    let calls: Vec<NamedCall> = unsafe {
         vec![
             (
                 "fmi2SetupExperiment",

@@ -552,7 +552,10 @@ fn bad_values_of_the_new_variables_are_refused_naming_the_value() {
         ("activation", &[nan, -f64::INFINITY, -1e-9, 1.0 + 1e-9]),
         ("tau_act", &[0.0, -0.01, nan]),
         ("tau_deact", &[0.0, -1.0, nan, f64::INFINITY]),
-        ("pennation_opt", &[-0.01, 1.0472, nan]),
+        (
+            "pennation_opt",
+            &[-0.01, std::f64::consts::FRAC_PI_3 + 1e-6, nan],
+        ),
     ];
     for &(name, values) in cases {
         for &x in values {

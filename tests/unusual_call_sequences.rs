@@ -143,7 +143,7 @@ fn a_logger_may_call_state_functions_from_within_a_state_call() {
     let mut cb = callbacks(std::ptr::null());
     cb.component_environment = &*reentry as *const Reentry as *mut c_void;
     // SAFETY: a non-variadic callee of the one argument the FMU passes (see crates/testkit).
-    cb.logger = Some(unsafe { std::mem::transmute::<Plain, _>(reenter as Plain) });
+    cb.logger = Some(unsafe { std::mem::transmute::<Plain, VariadicLogger>(reenter as Plain) });
     let leg = instantiate_raw(Some("leg"), 1, Some(Which::Leg.info().guid), Some(&cb));
     assert!(!leg.is_null());
     // The leg refuses the muscle's state and logs why; its logger asks the muscle about one of

@@ -326,7 +326,7 @@ fn sensitivity(jump: Jump, fraction: f64, metric: &str, jobs: Option<u16>) -> Re
         );
     }
     // The data behind the chart, beside it, in the order drawn (top first).
-    let mut data = format!("parameter,change_at_minus,change_at_plus\n");
+    let mut data = "parameter,change_at_minus,change_at_plus\n".to_string();
     for (name, minus, plus) in &drawn {
         data += &format!("{name},{minus},{plus}\n");
     }

@@ -149,17 +149,20 @@ def test_package_bytes_are_reproducible(ssp_path, tmp_path, measured):
 
 
 # The named muscle sets as published, typed here from the sources (not from the Rust table):
-# name: (F_iso [N], l_Mopt [m], l_T0 [m], pennation at optimal fibre length [rad]).
+# name: (F_iso [N], l_Mopt [m], l_T0 [m], pennation at optimal fibre length [rad], v_max [1/s]).
+# v_max is half the fastest shortening in l_Mopt/s (the thesis' force-velocity curve ends at
+# v_CE = -2): 10 l_Mopt/s where the source states it (OpenSim's max_contraction_velocity, Thelen
+# 2003's young adults), else the thesis' 1.
 PUBLISHED_MUSCLE_SETS = {
-    "dropjump": (7000.0, 0.08, 0.22, 0.0),         # thesis §5.2 (F_iso raised to 7000 N)
-    "opensim-generic": (4000.0, 0.08, 0.22, 0.0),  # thesis Table 2, OpenSim
-    "thelen2003": (3150.0, 0.030, 0.264, 0.0),     # thesis Table 2, Article 1
-    "pandy1990": (4235.0, 0.034, 0.360, 0.0),      # thesis Table 2, Article 2
-    "gait2392": (3549.0, 0.05, 0.25, 0.43633231),  # gait2392 soleus_r (25°)
-    "rajagopal2016": (6194.8426229508204, 0.044, 0.27675587237597599, 0.38142888),
+    "dropjump": (7000.0, 0.08, 0.22, 0.0, 1.0),         # thesis §5.2 (F_iso raised to 7000 N)
+    "opensim-generic": (4000.0, 0.08, 0.22, 0.0, 1.0),  # thesis Table 2, OpenSim
+    "thelen2003": (3150.0, 0.030, 0.264, 0.0, 5.0),     # thesis Table 2, Article 1
+    "pandy1990": (4235.0, 0.034, 0.360, 0.0, 1.0),      # thesis Table 2, Article 2
+    "gait2392": (3549.0, 0.05, 0.25, 0.43633231, 5.0),  # gait2392 soleus_r (25°)
+    "rajagopal2016": (6194.8426229508204, 0.044, 0.27675587237597599, 0.38142888, 5.0),
     # Rajagopal 2016 soleus + gasmed_r + gaslat_r F_iso; thesis Table 2 OpenSim lengths
     "triceps-surae": (6194.8426229508204 + 3115.5147540983598 + 1575.0590163934401,
-                      0.08, 0.22, 0.0),
+                      0.08, 0.22, 0.0, 5.0),
 }
 
 
@@ -176,7 +179,7 @@ def test_every_named_muscle_set_is_a_valid_parameter_set_of_the_published_values
         ps = read_ssv(str(ssp_path), f"resources/muscle-sets/{name}.ssv", validate=True)
         assert ps.name == name
         got = {p.name: (float(p.value), p.unit) for p in ps.parameters}
-        assert list(got) == ["F_iso", "l_Mopt", "l_T0", "pennation_opt"], name
+        assert list(got) == ["F_iso", "l_Mopt", "l_T0", "pennation_opt", "v_max"], name
         for (param, (value, unit)), expected in zip(got.items(), values):
             assert value == expected, f"{name}.{param}: {value} != {expected}"
             assert unit == units[param], f"{name}.{param}: unit {unit} != {units[param]}"

@@ -70,7 +70,7 @@ pub fn label(field: &str) -> &str {
     }
 }
 
-fn column<'a>(table: &'a Table, name: &str) -> Result<Vec<f64>, String> {
+fn column(table: &Table, name: &str) -> Result<Vec<f64>, String> {
     table
         .column(name)
         .ok_or_else(|| format!("summary: the record has no column {name}"))

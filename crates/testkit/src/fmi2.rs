@@ -155,7 +155,8 @@ pub fn callbacks(book: *const LogBook) -> CallbackFunctions {
         component_environment: book as *mut c_void,
     };
     // SAFETY: see `record`: a non-variadic callee of the one argument the FMU passes.
-    cb.logger = Some(unsafe { std::mem::transmute::<Recorder, _>(record as Recorder) });
+    cb.logger =
+        Some(unsafe { std::mem::transmute::<Recorder, VariadicLogger>(record as Recorder) });
     cb
 }
 
@@ -462,11 +463,16 @@ pub fn payload_offset(which: Which) -> usize {
     6 + 2 + 2 + info.identifier.len() + 2 + info.guid.len() + 4
 }
 
+/// The FMI 2.0 logger's type: variadic, with the format "%s" and the message after it.
+pub type VariadicLogger =
+    unsafe extern "C" fn(*mut c_void, *const c_char, i32, *const c_char, *const c_char, ...);
+
 /// A tiny deterministic PRNG (xorshift64*), so tests need no crate for randomness.
 #[derive(Clone)]
 pub struct Rng(pub u64);
 
 impl Rng {
+    #[allow(clippy::should_implement_trait)] // an endless stream, not an Iterator
     pub fn next(&mut self) -> u64 {
         self.0 ^= self.0 >> 12;
         self.0 ^= self.0 << 25;
@@ -669,7 +675,7 @@ pub fn reach_cs(which: Which, phase: &str) -> Fmu {
             assert_eq!(f.set_state(st), OK);
             f.free_state(st);
             // In the error state fmi2GetReal still answers; fmi2DoStep does not.
-            assert_eq!(f.reals_bits().is_some(), true);
+            assert!(f.reals_bits().is_some());
             assert_eq!(f.do_step(1e-3), ERROR);
         }
         _ => panic!("unknown phase {phase}"),

@@ -42,6 +42,10 @@ pub fn new_book3() -> Box<Book3> {
 }
 
 /// fmi3LogMessageCallback: records (status, category, message).
+///
+/// # Safety
+/// `env` is a log book of `new_book3` that outlives the instance, and `category` and
+/// `message` are NULL or NUL-terminated, as the FMU passes them.
 pub unsafe extern "C" fn record3(
     env: *mut c_void,
     status: i32,

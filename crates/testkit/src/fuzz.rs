@@ -173,7 +173,7 @@ pub fn run(data: &[u8], coverage: &mut Coverage) -> Result<(), String> {
                     }
                 }
                 // A quarter of the instances for model exchange.
-                let me = b.byte() % 4 == 0;
+                let me = b.byte().is_multiple_of(4);
                 let f = Fmu::new_of_type(which, if me { 0 } else { 1 });
                 slots[k] = Some(Slot {
                     vrs: which.real_vrs(),
