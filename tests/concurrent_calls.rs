@@ -5,7 +5,7 @@
 
 use dropjump_fmu::ffi::fmi3::*;
 use dropjump_fmu::fmu::MusculotendonUnit;
-use dropjump_fmu::layer::instance::Model;
+use dropjump_fmu::layer::model::Model;
 use std::ffi::{c_char, c_void, CStr, CString};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Mutex;

@@ -5,7 +5,7 @@
 use dropjump_coupling::{self as coupling, Port};
 use dropjump_fmu::ffi::fmi3::*;
 use dropjump_fmu::fmu::{foot_shank, musculotendon_unit};
-use dropjump_fmu::layer::instance::Model;
+use dropjump_fmu::layer::model::Model;
 use std::ffi::CString;
 
 use dropjump_testkit::{Driven, Fmu, Which, OK};

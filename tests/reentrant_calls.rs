@@ -9,7 +9,7 @@ mod c_master;
 
 use c_master::{build_c_master, run_c_master};
 use dropjump_fmu::fmu::MusculotendonUnit;
-use dropjump_fmu::layer::instance::Model;
+use dropjump_fmu::layer::model::Model;
 
 fn run(mode: &str) -> String {
     let exe = build_c_master("reentrant_logger");

@@ -7,7 +7,7 @@
 
 use super::{self as ffi, c_str, null_arg, slice, slice_mut};
 use crate::layer::calls::{Call, Interface, Standard};
-use crate::layer::instance::{Component, Status};
+use crate::layer::component::{Component, Status};
 use std::ffi::{c_char, c_void, CString};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 

@@ -20,7 +20,7 @@ pub mod fmi2;
 pub mod fmi3;
 
 use crate::layer::calls::{Call, Standard};
-use crate::layer::instance::{Component, Status};
+use crate::layer::component::{Component, Status};
 use std::any::Any;
 use std::cell::UnsafeCell;
 use std::ffi::{c_char, c_void, CStr};

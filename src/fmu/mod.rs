@@ -1,7 +1,9 @@
 //! The models this library serves, one per model description, chosen by GUID.
 
 use crate::layer::calls::{Interface, Standard};
-use crate::layer::instance::{Component, Instance, LogSink, Model};
+use crate::layer::component::Component;
+use crate::layer::instance::{Instance, LogSink};
+use crate::layer::model::Model;
 
 pub mod domain;
 pub mod foot_shank;

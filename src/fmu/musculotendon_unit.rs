@@ -2,7 +2,7 @@
 
 use super::domain::Domain;
 use crate::layer::calls::Interface;
-use crate::layer::instance::{first_non_finite_output, Model, StepError};
+use crate::layer::model::{first_non_finite_output, Model, StepError};
 use crate::layer::state;
 use crate::layer::variables::ModelInfo;
 use dropjump_physics::curves::{Curve, ParallelElastic, Tendon};

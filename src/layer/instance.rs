@@ -9,10 +9,10 @@ mod fmu_state;
 mod model_exchange;
 mod values;
 
-pub use super::component::{
+use super::component::{
     CoSimulation, Component, EventInfo, FmuStates, ModelExchange, Status, Values,
 };
-pub use super::model::{first_non_finite_output, EventOutcome, Model, StepError};
+use super::model::{Model, StepError};
 
 use super::calls::{Call, Interface, Phase, Standard};
 use super::variables::{Kind, Variable};

@@ -7,7 +7,7 @@ use crate::state_checks::CoSimFmu;
 use dropjump_coupling::{self as coupling, Port};
 use dropjump_fmu::ffi::fmi2::*;
 use dropjump_fmu::fmu::{FootShank, MusculotendonUnit};
-use dropjump_fmu::layer::instance::Model;
+use dropjump_fmu::layer::model::Model;
 use dropjump_fmu::layer::variables::{Causality, Kind, ModelInfo, Variable};
 use std::ffi::{c_char, c_int, c_uint, c_void, CStr, CString};
 use std::ptr::{null, null_mut};
