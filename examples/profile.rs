@@ -1,5 +1,5 @@
 //! The benchmarks' workloads once each, for instruction counts:
-//! `valgrind --tool=callgrind target/release/examples/profile mt|jump4|jump3`, or
+//! `valgrind --tool=callgrind target/release/examples/profile mt|me|jump4|jump3`, or
 //! `perf record target/release/examples/profile jump4 500` for where the cycles go.
 
 use dropjump_testkit::workloads;
@@ -20,6 +20,27 @@ fn muscle_steps(n: usize) {
     unsafe { fmi2FreeInstance(m) };
 }
 
+/// 10 000 evaluations of the muscle's model-exchange right-hand side, as the benchmark makes
+/// them: new states, then the derivatives.
+#[inline(never)]
+fn model_exchange_evaluations(n: u32) {
+    let m = workloads::model_exchange_muscle();
+    let mut x = [0.0; 3];
+    unsafe { fmi2GetContinuousStates(m, x.as_mut_ptr(), 3) };
+    let mut dx = [0.0; 3];
+    for k in 0..n {
+        let mut y = x;
+        y[0] += 1e-9 * (k % 64) as f64;
+        let s = unsafe {
+            fmi2SetContinuousStates(m, y.as_ptr(), 3);
+            fmi2GetDerivatives(m, dx.as_mut_ptr(), 3)
+        };
+        assert_eq!(s, 0);
+    }
+    black_box(dx);
+    unsafe { fmi2FreeInstance(m) };
+}
+
 fn main() {
     // A second argument repeats the workload, for sampling profilers.
     let repeat: usize = std::env::args()
@@ -29,8 +50,9 @@ fn main() {
         match std::env::args().nth(1).as_deref() {
             Some("mt") => muscle_steps(10_000),
             Some("jump4") => println!("{}", black_box(drop_jump(2200, 1e-4)).to_degrees()),
+            Some("me") => model_exchange_evaluations(10_000),
             Some("jump3") => println!("{}", black_box(drop_jump(220, 1e-3)).to_degrees()),
-            _ => eprintln!("usage: profile mt|jump4|jump3 [repeat]"),
+            _ => eprintln!("usage: profile mt|me|jump4|jump3 [repeat]"),
         }
     }
 }
