@@ -198,14 +198,7 @@ fn domains(s: &mut String, d: &Description) {
 
 fn main() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    for watched in source::existing_sources(root) {
-        println!("cargo:rerun-if-changed={}", watched.display());
-    }
-    let hash = source::source_hash(root).expect("the library's sources are readable");
-    println!(
-        "cargo:rustc-env=DROPJUMP_BUILD_ID={}",
-        source::build_id(hash)
-    );
+    source::emit_build_id(root);
     let dir = root.join("modelDescription");
     let out = std::path::PathBuf::from(std::env::var("OUT_DIR").unwrap());
     let mut files: Vec<_> = std::fs::read_dir(&dir)

@@ -10,14 +10,7 @@ fn main() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"))
         .parent()
         .expect("cli/ sits in the repository");
-    for watched in source::existing_sources(root) {
-        println!("cargo:rerun-if-changed={}", watched.display());
-    }
-    let hash = source::source_hash(root).expect("the library's sources are readable");
-    println!(
-        "cargo:rustc-env=DROPJUMP_BUILD_ID={}",
-        source::build_id(hash)
-    );
+    source::emit_build_id(root);
     let out = std::path::PathBuf::from(std::env::var("OUT_DIR").unwrap());
     for id in ["FootShank", "MusculotendonUnit"] {
         let path = root.join("modelDescription").join(format!("{id}.xml"));

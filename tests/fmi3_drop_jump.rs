@@ -6,7 +6,6 @@ use dropjump_coupling::{self as coupling, Port};
 use dropjump_fmu::ffi::fmi3::*;
 use dropjump_fmu::fmu::{foot_shank, musculotendon_unit};
 use dropjump_fmu::layer::model::Model;
-use std::ffi::CString;
 
 use dropjump_testkit::{Driven, Fmu, Which, OK};
 
@@ -15,25 +14,7 @@ struct Fmi3(Fmi3Instance, &'static [(u32, u32)]);
 
 impl Fmi3 {
     fn new<M: Model>() -> Fmi3 {
-        let name = CString::new("fmi3").unwrap();
-        let token = CString::new(M::info().guid).unwrap();
-        let c = unsafe {
-            fmi3InstantiateCoSimulation(
-                name.as_ptr(),
-                token.as_ptr(),
-                std::ptr::null(),
-                0,
-                0,
-                0,
-                0,
-                std::ptr::null(),
-                0,
-                std::ptr::null_mut(),
-                None,
-                None,
-            )
-        };
-        assert!(!c.is_null());
+        let c = dropjump_testkit::workloads::instantiate_fmi3("fmi3", M::info().guid);
         assert_eq!(
             unsafe { fmi3EnterInitializationMode(c, 0, 0.0, 0.0, 0, 0.0) },
             0

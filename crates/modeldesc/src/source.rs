@@ -68,3 +68,13 @@ pub fn source_hash(root: &Path) -> std::io::Result<u64> {
 pub fn build_id(hash: u64) -> String {
     format!("{BUILD_ID_PREFIX}{hash:016x}")
 }
+
+/// For a build script: reruns it when a source of the library below `root` changes, and sets
+/// `DROPJUMP_BUILD_ID`, the build id of those sources, for the crate it builds.
+pub fn emit_build_id(root: &Path) {
+    for watched in existing_sources(root) {
+        println!("cargo:rerun-if-changed={}", watched.display());
+    }
+    let hash = source_hash(root).expect("the library's sources are readable");
+    println!("cargo:rustc-env=DROPJUMP_BUILD_ID={}", build_id(hash));
+}

@@ -49,14 +49,13 @@ pub fn started_muscle() -> Fmi2Component {
     m
 }
 
-/// The MT unit through FMI 3.0, in step mode as [`started_muscle`] is (length growing at
-/// 0.01 m/s: `der(l_MT)`, FMI 3.0's input derivative).
-pub fn started_muscle_fmi3() -> *mut std::ffi::c_void {
+/// An FMI 3.0 co-simulation instance of the model with instantiation token `token`, named
+/// `name`, with no logger and no event mode, in instantiated mode.
+pub fn instantiate_fmi3(name: &str, token: &str) -> *mut std::ffi::c_void {
     use dropjump_fmu::ffi::fmi3::*;
-    let name = CString::new("bench3").unwrap();
-    let token = CString::new(musculotendon_unit::interface::GUID).unwrap();
-    let l = musculotendon_unit::interface::vr::L_MT;
-    let m = unsafe {
+    let name = CString::new(name).unwrap();
+    let token = CString::new(token).unwrap();
+    let c = unsafe {
         fmi3InstantiateCoSimulation(
             name.as_ptr(),
             token.as_ptr(),
@@ -72,7 +71,16 @@ pub fn started_muscle_fmi3() -> *mut std::ffi::c_void {
             None,
         )
     };
-    assert!(!m.is_null());
+    assert!(!c.is_null());
+    c
+}
+
+/// The MT unit through FMI 3.0, in step mode as [`started_muscle`] is (length growing at
+/// 0.01 m/s: `der(l_MT)`, FMI 3.0's input derivative).
+pub fn started_muscle_fmi3() -> *mut std::ffi::c_void {
+    use dropjump_fmu::ffi::fmi3::*;
+    let l = musculotendon_unit::interface::vr::L_MT;
+    let m = instantiate_fmi3("bench3", musculotendon_unit::interface::GUID);
     unsafe {
         assert_eq!(fmi3EnterInitializationMode(m, 0, 0.0, 0.0, 0, 0.0), 0);
         assert_eq!(fmi3SetFloat64(m, &l, 1, &0.3028, 1), 0);
