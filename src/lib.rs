@@ -4,7 +4,8 @@
 //! The physics is the `dropjump-physics` crate, which knows nothing of FMI; `layer` is the
 //! one FMI layer (state machine, checks, serialized state); `fmu` binds each model to its
 //! model description; `ffi` holds the C ABIs of FMI 2.0 (`ffi::fmi2`) and FMI 3.0
-//! (`ffi::fmi3`) over the layer, the only module allowed `unsafe`.
+//! (`ffi::fmi3`) over the layer, the only module allowed `unsafe`. At run time it depends
+//! on `dropjump-physics` alone (and that on nothing), so an FMU carries no other code.
 #![deny(unsafe_code)]
 
 #[allow(unsafe_code)]
