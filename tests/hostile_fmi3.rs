@@ -1293,9 +1293,9 @@ fn scheduled(with_logger: bool) {
             1,
             env,
             logger,
-            null_mut(),
-            null_mut(),
-            null_mut(),
+            None,
+            None,
+            None,
         )
     };
     assert!(

@@ -13,6 +13,10 @@ pub type Fmi2Component = *mut c_void;
 pub type Fmi2Status = c_int;
 pub type Fmi2Boolean = c_int;
 pub type Fmi2FmuState = *mut c_void;
+/// The header's enums fmi2Type and fmi2StatusKind: C passes an enum as its `int`-sized
+/// integer, and every constant of these fits in `c_int` with the same bits.
+pub type Fmi2Type = c_int;
+pub type Fmi2StatusKind = c_int;
 type Logger = Option<
     unsafe extern "C" fn(*mut c_void, *const c_char, Fmi2Status, *const c_char, *const c_char, ...),
 >;
@@ -40,8 +44,8 @@ pub struct EventInfo {
     pub next_event_time: f64,
 }
 
-const FMI2_MODEL_EXCHANGE: c_int = 0;
-const FMI2_COSIMULATION: c_int = 1;
+const FMI2_MODEL_EXCHANGE: Fmi2Type = 0;
+const FMI2_COSIMULATION: Fmi2Type = 1;
 
 /// The master's logger and environment pointer, as one value the instance may own.
 struct MasterLogger {
@@ -98,7 +102,7 @@ pub extern "C" fn fmi2GetVersion() -> *const c_char {
 #[no_mangle]
 pub unsafe extern "C" fn fmi2Instantiate(
     instance_name: *const c_char,
-    fmu_type: c_int,
+    fmu_type: Fmi2Type,
     fmu_guid: *const c_char,
     _resource_location: *const c_char,
     functions: *const CallbackFunctions,
@@ -409,7 +413,7 @@ pub unsafe extern "C" fn fmi2CancelStep(c: Fmi2Component) -> Fmi2Status {
 #[no_mangle]
 pub unsafe extern "C" fn fmi2GetRealStatus(
     c: Fmi2Component,
-    kind: c_int,
+    kind: Fmi2StatusKind,
     value: *mut f64,
 ) -> Fmi2Status {
     const C: Call = Call::GetRealStatus;
@@ -437,7 +441,7 @@ pub unsafe extern "C" fn fmi2GetRealStatus(
 #[no_mangle]
 pub unsafe extern "C" fn fmi2GetBooleanStatus(
     c: Fmi2Component,
-    kind: c_int,
+    kind: Fmi2StatusKind,
     value: *mut Fmi2Boolean,
 ) -> Fmi2Status {
     const C: Call = Call::GetBooleanStatus;
@@ -465,7 +469,11 @@ macro_rules! no_status {
         /// # Safety
         /// `c` from fmi2Instantiate.
         #[no_mangle]
-        pub unsafe extern "C" fn $name(c: Fmi2Component, kind: c_int, _value: $ty) -> Fmi2Status {
+        pub unsafe extern "C" fn $name(
+            c: Fmi2Component,
+            kind: Fmi2StatusKind,
+            _value: $ty,
+        ) -> Fmi2Status {
             with(c, Call::$call, |s| {
                 s.refuse(
                     Call::$call,

@@ -18,8 +18,15 @@ pub type Fmi3Status = i32;
 pub type Fmi3Boolean = u8;
 pub type Fmi3FmuState = *mut c_void;
 pub type Fmi3ValueReference = u32;
+/// The header's enums fmi3DependencyKind and fmi3IntervalQualifier, as C passes an enum: its
+/// `int`-sized integer (every constant fits in `i32` with the same bits).
+pub type Fmi3DependencyKind = i32;
+pub type Fmi3IntervalQualifier = i32;
 type LogMessage =
     Option<unsafe extern "C" fn(*mut c_void, Fmi3Status, *const c_char, *const c_char)>;
+/// fmi3IntermediateUpdateCallback: the environment, the time, four Booleans
+/// (intermediateVariableSetRequested, intermediateVariableGetAllowed,
+/// intermediateStepFinished, canReturnEarly) and the two results.
 type IntermediateUpdate = Option<
     unsafe extern "C" fn(
         *mut c_void,
@@ -28,11 +35,14 @@ type IntermediateUpdate = Option<
         Fmi3Boolean,
         Fmi3Boolean,
         Fmi3Boolean,
-        Fmi3Boolean,
         *mut Fmi3Boolean,
         *mut f64,
     ),
 >;
+/// fmi3ClockUpdateCallback.
+type ClockUpdate = Option<unsafe extern "C" fn(*mut c_void)>;
+/// fmi3LockPreemptionCallback and fmi3UnlockPreemptionCallback, which take no arguments.
+type PreemptionLock = Option<unsafe extern "C" fn()>;
 
 /// The master's logger and environment pointer, as one value the instance may own.
 struct MasterLogger {
@@ -275,9 +285,9 @@ pub unsafe extern "C" fn fmi3InstantiateScheduledExecution(
     _logging_on: Fmi3Boolean,
     instance_environment: *mut c_void,
     log_message: LogMessage,
-    _clock_update: *mut c_void,
-    _lock_preemption: *mut c_void,
-    _unlock_preemption: *mut c_void,
+    _clock_update: ClockUpdate,
+    _lock_preemption: PreemptionLock,
+    _unlock_preemption: PreemptionLock,
 ) -> Fmi3Instance {
     let _ = catch_unwind(AssertUnwindSafe(|| {
         MasterLogger {
@@ -395,11 +405,11 @@ refused!(
     _element_indices: *mut usize,
     _independents: *mut Fmi3ValueReference,
     _independent_indices: *mut usize,
-    _kinds: *mut i32,
+    _kinds: *mut Fmi3DependencyKind,
     _n: usize
 );
-refused!(fmi3GetIntervalDecimal, GetIntervalDecimal, _vr: *const Fmi3ValueReference, _n: usize, _intervals: *mut f64, _qualifiers: *mut i32);
-refused!(fmi3GetIntervalFraction, GetIntervalFraction, _vr: *const Fmi3ValueReference, _n: usize, _counters: *mut u64, _resolutions: *mut u64, _qualifiers: *mut i32);
+refused!(fmi3GetIntervalDecimal, GetIntervalDecimal, _vr: *const Fmi3ValueReference, _n: usize, _intervals: *mut f64, _qualifiers: *mut Fmi3IntervalQualifier);
+refused!(fmi3GetIntervalFraction, GetIntervalFraction, _vr: *const Fmi3ValueReference, _n: usize, _counters: *mut u64, _resolutions: *mut u64, _qualifiers: *mut Fmi3IntervalQualifier);
 refused!(fmi3GetShiftDecimal, GetShiftDecimal, _vr: *const Fmi3ValueReference, _n: usize, _shifts: *mut f64);
 refused!(fmi3GetShiftFraction, GetShiftFraction, _vr: *const Fmi3ValueReference, _n: usize, _counters: *mut u64, _resolutions: *mut u64);
 refused!(fmi3SetIntervalDecimal, SetIntervalDecimal, _vr: *const Fmi3ValueReference, _n: usize, _intervals: *const f64);
