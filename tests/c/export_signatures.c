@@ -2,8 +2,8 @@
  * headers give it (`extern fmi2DoStepTYPE fmi2DoStep;`), compiled with -Wall -Werror and
  * linked against the library: a name of the standard that the library does not export, or
  * exports misspelt, fails to link, and calling through these declarations calls the
- * exports with the headers' prototypes. The C compiler does not see the Rust signatures;
- * what it checks is the headers' side of each one.
+ * exports with the headers' prototypes. The C compiler does not see the Rust signatures
+ * here; tests/export_signatures.rs compares those with the headers in a C file of its own.
  *
  * Prints each checked name, one per line; tests/export_signatures.rs compares them with the
  * library's dynamic symbols and with the function types the headers define, so an export
