@@ -154,59 +154,94 @@ fn refusal(export: &str) -> Option<String> {
     (!output.status.success()).then(|| String::from_utf8_lossy(&output.stderr).into_owned())
 }
 
+/// fmi2EventInfo with its Rust fields replaced by `fields`, and an export that takes it.
+fn event_info(fields: &str) -> String {
+    format!(
+        "#[repr(C)] pub struct EventInfo {{ {fields} }}
+        #[no_mangle] pub unsafe extern \"C\" fn fmi2NewDiscreteStates(c: Fmi2Component, info: *mut EventInfo) -> Fmi2Status {{ 0 }}"
+    )
+}
+
+const EVENT_INFO: &str = "pub new_discrete_states_needed: Fmi2Boolean,
+    pub terminate_simulation: Fmi2Boolean,
+    pub nominals_of_continuous_states_changed: Fmi2Boolean,
+    pub values_of_continuous_states_changed: Fmi2Boolean,
+    pub next_event_time_defined: Fmi2Boolean,
+    pub next_event_time: f64,";
+
 #[test]
 fn the_header_types_of_correct_signatures_compile() {
     for export in [
-        r#"#[no_mangle] pub unsafe extern "C" fn fmi2DoStep(c: Fmi2Component, t: f64, h: f64, n: Fmi2Boolean) -> Fmi2Status { 0 }"#,
-        r#"#[no_mangle] pub unsafe extern "C" fn fmi2SetReal(c: Fmi2Component, vr: *const c_uint, n: usize, value: *const f64) -> Fmi2Status { 0 }"#,
-        r#"#[no_mangle] pub extern "C" fn fmi2GetTypesPlatform() -> *const c_char { p() }"#,
-        r#"#[no_mangle] pub unsafe extern "C" fn fmi3FreeInstance(c: Fmi3Instance) {}"#,
+        r#"#[no_mangle] pub unsafe extern "C" fn fmi2DoStep(c: Fmi2Component, t: f64, h: f64, n: Fmi2Boolean) -> Fmi2Status { 0 }"#.to_owned(),
+        r#"#[no_mangle] pub unsafe extern "C" fn fmi2SetReal(c: Fmi2Component, vr: *const c_uint, n: usize, value: *const f64) -> Fmi2Status { 0 }"#.to_owned(),
+        r#"#[no_mangle] pub extern "C" fn fmi2GetTypesPlatform() -> *const c_char { p() }"#.to_owned(),
+        r#"#[no_mangle] pub unsafe extern "C" fn fmi3FreeInstance(c: Fmi3Instance) {}"#.to_owned(),
+        event_info(EVENT_INFO),
     ] {
-        assert_eq!(refusal(export), None, "{export}");
+        assert_eq!(refusal(&export), None, "{export}");
     }
 }
 
 #[test]
 fn a_signature_that_differs_from_the_header_in_a_type_count_or_const_does_not_compile() {
-    for (what, name, export) in [
+    for (what, named, export) in [
         (
             "a float step size",
-            "fmi2DoStep",
-            r#"#[no_mangle] pub unsafe extern "C" fn fmi2DoStep(c: Fmi2Component, t: f64, h: f32, n: Fmi2Boolean) -> Fmi2Status { 0 }"#,
+            "check_fmi2DoStep",
+            r#"#[no_mangle] pub unsafe extern "C" fn fmi2DoStep(c: Fmi2Component, t: f64, h: f32, n: Fmi2Boolean) -> Fmi2Status { 0 }"#.to_owned(),
         ),
         (
             "an argument missing",
-            "fmi2DoStep",
-            r#"#[no_mangle] pub unsafe extern "C" fn fmi2DoStep(c: Fmi2Component, t: f64, h: f64) -> Fmi2Status { 0 }"#,
+            "check_fmi2DoStep",
+            r#"#[no_mangle] pub unsafe extern "C" fn fmi2DoStep(c: Fmi2Component, t: f64, h: f64) -> Fmi2Status { 0 }"#.to_owned(),
         ),
         (
             "a mutable pointer where the header has const",
-            "fmi2SetReal",
-            r#"#[no_mangle] pub unsafe extern "C" fn fmi2SetReal(c: Fmi2Component, vr: *const c_uint, n: usize, value: *mut f64) -> Fmi2Status { 0 }"#,
+            "check_fmi2SetReal",
+            r#"#[no_mangle] pub unsafe extern "C" fn fmi2SetReal(c: Fmi2Component, vr: *const c_uint, n: usize, value: *mut f64) -> Fmi2Status { 0 }"#.to_owned(),
         ),
         (
             "an int where the header has the fmi2Status enum",
-            "fmi2Terminate",
-            r#"#[no_mangle] pub unsafe extern "C" fn fmi2Terminate(c: Fmi2Component) -> c_int { 0 }"#,
+            "check_fmi2Terminate",
+            r#"#[no_mangle] pub unsafe extern "C" fn fmi2Terminate(c: Fmi2Component) -> c_int { 0 }"#.to_owned(),
         ),
         (
             "a u32 where the header has bool",
-            "fmi3SetDebugLogging",
-            r#"#[no_mangle] pub unsafe extern "C" fn fmi3SetDebugLogging(c: Fmi3Instance, on: u32, n: usize, categories: *const *const c_char) -> Fmi3Status { 0 }"#,
+            "check_fmi3SetDebugLogging",
+            r#"#[no_mangle] pub unsafe extern "C" fn fmi3SetDebugLogging(c: Fmi3Instance, on: u32, n: usize, categories: *const *const c_char) -> Fmi3Status { 0 }"#.to_owned(),
         ),
         (
             "a wrong parameter in a macro's expansion",
-            "fmi3Reset",
+            "check_fmi3Reset",
             r#"macro_rules! simple { ($name:ident $(, $arg:ident : $ty:ty)*) => {
                 #[no_mangle] pub unsafe extern "C" fn $name(c: Fmi3Instance $(, $arg: $ty)*) -> Fmi3Status { 0 }
             }; }
-            simple!(fmi3Reset, extra: f64);"#,
+            simple!(fmi3Reset, extra: f64);"#.to_owned(),
+        ),
+        (
+            "a callback with a Boolean too many",
+            "check_fmi3InstantiateModelExchange",
+            r#"#[no_mangle] pub unsafe extern "C" fn fmi3InstantiateModelExchange(
+                name: *const c_char, token: *const c_char, path: *const c_char, visible: Fmi3Boolean,
+                logging_on: Fmi3Boolean, environment: *mut c_void,
+                log: Option<unsafe extern "C" fn(*mut c_void, Fmi3Status, Fmi3Boolean, *const c_char, *const c_char)>,
+            ) -> Fmi3Instance { p() }"#.to_owned(),
+        ),
+        (
+            "a struct field of another type",
+            "nextEventTime",
+            event_info(&EVENT_INFO.replace("next_event_time: f64", "next_event_time: f32")),
+        ),
+        (
+            "a struct field missing",
+            "check_size_fmi2EventInfo",
+            event_info(&EVENT_INFO.replace("pub terminate_simulation: Fmi2Boolean,", "")),
         ),
     ] {
-        let refused = refusal(export).unwrap_or_else(|| panic!("{what} compiles: {export}"));
+        let refused = refusal(&export).unwrap_or_else(|| panic!("{what} compiles: {export}"));
         assert!(
-            refused.contains(&format!("check_{name}")) && refused.contains("incompatible"),
-            "{what}: the compiler does not name {name}:\n{refused}"
+            refused.contains(named),
+            "{what}: the compiler does not name {named}:\n{refused}"
         );
     }
 }

@@ -61,7 +61,8 @@ const NAMED: [(&str, &str, &[&str]); 7] = [
     ("Fmi3Boolean", "bool", &["u8", "bool"]),
 ];
 
-/// `#[repr(C)]` structs of src/ffi and the header's struct type each one is.
+/// `#[repr(C)]` structs of src/ffi and the header's struct type each one is; their fields
+/// are checked one by one (see [`super::struct_checks`]).
 const STRUCTS: [(&str, &str); 2] = [
     ("CallbackFunctions", "fmi2CallbackFunctions"),
     ("EventInfo", "fmi2EventInfo"),
@@ -73,11 +74,22 @@ const STRUCTS: [(&str, &str); 2] = [
 pub struct Translator {
     aliases: HashMap<String, Vec<String>>,
     typedefs: Vec<String>,
+    structs_used: Vec<(String, String)>,
 }
 
 impl Translator {
     pub fn set_aliases(&mut self, aliases: HashMap<String, Vec<String>>) {
         self.aliases = aliases;
+    }
+
+    /// The structs translated since the last call, (Rust name, C type), each once.
+    pub fn take_structs_used(&mut self) -> Vec<(String, String)> {
+        std::mem::take(&mut self.structs_used)
+    }
+
+    /// The C type of a Rust type (not `()`).
+    pub fn c_type_of(&mut self, ty: &[String]) -> Result<String, String> {
+        self.c_type(ty, 0)
     }
 
     /// `typedef R (*rust_callback_N)(…);` for the function-pointer types the declarations use.
@@ -169,6 +181,10 @@ impl Translator {
                     };
                 }
                 if let Some((_, c)) = STRUCTS.iter().find(|(r, _)| *r == name) {
+                    let used = (name.to_owned(), (*c).to_owned());
+                    if !self.structs_used.contains(&used) {
+                        self.structs_used.push(used);
+                    }
                     return Ok((*c).to_owned());
                 }
                 if let Some((_, c)) = PRIMITIVES.iter().find(|(r, _)| *r == name) {

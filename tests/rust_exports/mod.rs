@@ -15,11 +15,13 @@ use c_decl::Translator;
 /// and assigns it to a pointer of the header's type: `fmi2DoStepTYPE *const check_fmi2DoStep
 /// = &fmi2DoStep;`. A C compiler refuses the assignment when the two function types are not
 /// compatible (C99 6.7.5.3p15: same return type, number of parameters, and parameter types,
-/// const-ness of a pointee included). `main` prints the checked names, one per line.
+/// const-ness of a pointee included). Each struct an export takes is checked field by field
+/// ([`struct_checks`]). `main` prints the checked names, one per line.
 pub fn checker_source(files: &[(&str, &str)]) -> Result<(String, Vec<String>), String> {
     let mut translator = Translator::default();
     let mut declarations = Vec::new();
     let mut names = Vec::new();
+    let mut fields = Vec::new();
     for (file, text) in files {
         let tokens = source::tokenize(text).map_err(|e| format!("{file}: {e}"))?;
         let tokens = source::expand_macros(&tokens).map_err(|e| format!("{file}: {e}"))?;
@@ -30,6 +32,16 @@ pub fn checker_source(files: &[(&str, &str)]) -> Result<(String, Vec<String>), S
                 .map_err(|e| format!("{file}: {}: {e}", export.name))?;
             declarations.push(declaration);
             names.push(export.name);
+        }
+        let structs = source::structs(&tokens).map_err(|e| format!("{file}: {e}"))?;
+        for (rust, c) in translator.take_structs_used() {
+            let defined = structs
+                .get(&rust)
+                .ok_or_else(|| format!("{file}: struct {rust} is not defined here"))?;
+            fields.push(
+                struct_checks(&mut translator, &rust, &c, defined)
+                    .map_err(|e| format!("{file}: struct {rust}: {e}"))?,
+            );
         }
     }
     let mut c = String::from(
@@ -48,12 +60,22 @@ pub fn checker_source(files: &[(&str, &str)]) -> Result<(String, Vec<String>), S
     for name in &names {
         c += &format!("static {name}TYPE *const check_{name} = &{name};\n");
     }
+    c += "\n";
+    for (_, check) in &fields {
+        c += check;
+    }
+    c += "static void check_fields(void) {\n";
+    for (function, _) in &fields {
+        c += &format!("    {function}();\n");
+    }
+    c += "}\n";
     c += "\nstruct checked {\n    const char *name;\n    void (*address)(void);\n};\n\n";
     c += "static const struct checked checked[] = {\n";
     for name in &names {
         c += &format!("    {{\"{name}\", (void (*)(void))check_{name}}},\n");
     }
     c += "};\n\nint main(void) {\n\
+          \x20   check_fields();\n\
           \x20   for (size_t i = 0; i < sizeof checked / sizeof checked[0]; i++) {\n\
           \x20       if (checked[i].address == NULL) {\n\
           \x20           printf(\"FAILED: %s has no address\\n\", checked[i].name);\n\
@@ -63,4 +85,56 @@ pub fn checker_source(files: &[(&str, &str)]) -> Result<(String, Vec<String>), S
           \x20   }\n\
           \x20   return 0;\n}\n";
     Ok((c, names))
+}
+
+/// `snake_case` as the headers' `camelCase`.
+fn camel_case(snake: &str) -> String {
+    let mut out = String::new();
+    let mut upper = false;
+    for ch in snake.chars() {
+        match ch {
+            '_' => upper = true,
+            _ if upper => {
+                out.extend(ch.to_uppercase());
+                upper = false;
+            }
+            _ => out.push(ch),
+        }
+    }
+    out
+}
+
+/// C that checks a `#[repr(C)]` struct against the header's, field by field: a mirror
+/// struct of the Rust fields (named as the header names them, in camelCase) must have the
+/// header struct's size and each field its offset, and a pointer to each header field must
+/// convert to a pointer to the Rust field's C type, which the compiler refuses unless the
+/// two types are compatible (a missing or misnamed field does not compile either). The name
+/// of the function that holds the conversions, and the C.
+pub fn struct_checks(
+    translator: &mut Translator,
+    rust: &str,
+    c: &str,
+    defined: &source::Struct,
+) -> Result<(String, String), String> {
+    if !defined.repr_c {
+        return Err("not #[repr(C)]".into());
+    }
+    let mut mirror = format!("struct rust_{rust} {{\n");
+    let mut layout = format!(
+        "typedef char check_size_{c}[sizeof({c}) == sizeof(struct rust_{rust}) ? 1 : -1];\n"
+    );
+    let function_name = format!("check_fields_{c}");
+    let mut function = format!("static void {function_name}(void) {{\n    {c} s;\n");
+    for (field, ty) in &defined.fields {
+        let ty = translator.c_type_of(ty)?;
+        let name = camel_case(field);
+        mirror += &format!("    {ty} {name};\n");
+        layout += &format!(
+            "typedef char check_offset_{c}_{name}[offsetof({c}, {name}) == offsetof(struct rust_{rust}, {name}) ? 1 : -1];\n"
+        );
+        function += &format!("    {ty} *{name} = &s.{name};\n    (void){name};\n");
+    }
+    mirror += "};\n";
+    function += "}\n";
+    Ok((function_name, format!("{function}{mirror}{layout}\n")))
 }

@@ -463,6 +463,66 @@ pub fn type_aliases(tokens: &[String]) -> HashMap<String, Vec<String>> {
     aliases
 }
 
+/// A struct's fields (name, type tokens) and whether it is `#[repr(C)]`.
+#[derive(Debug)]
+pub struct Struct {
+    pub repr_c: bool,
+    pub fields: Vec<(String, Vec<String>)>,
+}
+
+/// `struct Name { field: Type, … }` of the file, by name.
+pub fn structs(tokens: &[String]) -> Result<HashMap<String, Struct>, String> {
+    let mut found = HashMap::new();
+    for i in 0..tokens.len() {
+        let (Some(name), Some(open)) = (tokens.get(i + 1), tokens.get(i + 2)) else {
+            continue;
+        };
+        if tokens[i] != "struct" || !is_ident(name) || open != "{" {
+            continue;
+        }
+        // The attributes before `[pub] struct`.
+        let mut start = if i > 0 && tokens[i - 1] == "pub" {
+            i - 1
+        } else {
+            i
+        };
+        let mut repr_c = false;
+        while start > 0 && tokens[start - 1] == "]" {
+            let Some(hash) = (0..start)
+                .rev()
+                .find(|&k| tokens[k] == "#" && closing(tokens, k + 1).ok() == Some(start - 1))
+            else {
+                break;
+            };
+            let attribute = &tokens[hash..start];
+            repr_c |= attribute.iter().any(|t| t == "repr") && attribute.iter().any(|t| t == "C");
+            start = hash;
+        }
+        let close = closing(tokens, i + 2)?;
+        let mut fields = Vec::new();
+        for field in split_top(&tokens[i + 3..close], ",") {
+            let mut field = field;
+            while field.first().is_some_and(|t| t == "#") {
+                field = &field[closing(field, 1)? + 1..];
+            }
+            if field.first().is_some_and(|t| t == "pub") {
+                field = &field[1..];
+                if field.first().is_some_and(|t| t == "(") {
+                    field = &field[closing(field, 0)? + 1..];
+                }
+            }
+            match field {
+                [name, colon, ty @ ..] if colon == ":" && is_ident(name) && !ty.is_empty() => {
+                    fields.push((name.clone(), ty.to_vec()))
+                }
+                _ => return Err(format!("struct {name}: a field `{}`", field.join(" "))),
+            }
+        }
+        found.insert(name.clone(), Struct { repr_c, fields });
+    }
+    Ok(found)
+}
+
 /// Every `#[no_mangle] pub [unsafe] extern "C" fn`, in the order of the file.
 pub fn exports(tokens: &[String]) -> Result<Vec<Export>, String> {
     let no_mangle = ["#", "[", "no_mangle", "]"];
