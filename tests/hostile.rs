@@ -682,8 +682,8 @@ fn discard_keeps_state(w: Which) {
     let mut f = reach_cs(w, "step");
     let (l, h) = match w {
         Which::Mtu => {
-            assert_eq!(f.set_derivative(w.input(), -1000.0), OK);
-            ("l_MT", 1e-3)
+            assert_eq!(f.set_derivative(w.input(), -10.0), OK);
+            ("l_MT", 0.05)
         }
         Which::Leg => {
             assert_eq!(f.set_real(&[w.input()], &[0.0]), OK);
@@ -816,6 +816,14 @@ fn bad_derivative(w: Which, value_name: &str) {
     let mut f = reach_cs(w, "step");
     if !x.is_finite() {
         assert_refused(&mut f, &[&x.to_string()], |f| {
+            f.set_derivative(w.input(), x)
+        });
+        return;
+    }
+    // The muscle's description bounds |dl_MT/dt| by 10 m/s, faster than any muscle moves.
+    if w == Which::Mtu && x.abs() > 10.0 {
+        let shown = format!("dl_MT/dt = {x:e} m/s");
+        assert_refused(&mut f, &[&shown, "10 m/s"], |f| {
             f.set_derivative(w.input(), x)
         });
         return;

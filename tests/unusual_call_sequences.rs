@@ -49,24 +49,21 @@ fn the_muscle_keeps_an_input_derivative_set_before_its_first_length() {
     assert_eq!(a, b);
 }
 
-/// An input derivative so large that an output derivative overflows is not answered with
-/// an infinity and fmi2OK.
+/// An input derivative so large that an output derivative would overflow is refused when
+/// it is set (beyond the 10 m/s a musculotendon unit can move), so the output derivatives
+/// stay those of the rate before it, finite.
 #[test]
-fn an_overflowing_output_derivative_is_refused() {
+fn an_input_derivative_that_would_overflow_an_output_derivative_is_refused() {
     let mut f = Fmu::new(Which::Mtu);
     f.init();
     let l = f.which.vr("l_MT");
-    assert_eq!(f.set_derivative(l, 1e308), OK);
-    for name in ["lambda_MT", "F_MT"] {
-        let (s, d) = f.output_derivative(f.which.vr(name));
-        assert!(
-            s == ERROR || (s == OK && d.is_finite()),
-            "{name}: status {s}, {d}"
-        );
-    }
-    let (s, _) = f.output_derivative(f.which.vr("lambda_MT"));
-    assert_eq!(s, ERROR, "1e308 / l_Mopt overflows");
-    f.assert_logged(&["fmi2GetRealOutputDerivatives", "too large"]);
+    assert_eq!(f.set_derivative(l, 0.5), OK);
+    assert_eq!(f.set_derivative(l, 1e308), ERROR);
+    f.assert_logged(&["fmi2SetRealInputDerivatives", "dl_MT/dt = 1e308 m/s"]);
+    let (s, d) = f.output_derivative(f.which.vr("lambda_MT"));
+    assert_eq!((s, d), (OK, 0.5 / 0.08), "the rate before the refused one");
+    let (s, d) = f.output_derivative(f.which.vr("F_MT"));
+    assert!(s == OK && d.is_finite(), "F_MT: status {s}, {d}");
 }
 
 /// A state freed and then freed again through a stale copy of its handle is refused even

@@ -44,6 +44,28 @@ pub(crate) fn missed_tolerance(t: f64, h: f64, tolerance: f64) -> String {
     )
 }
 
+/// `x` with `digits` decimals, in scientific notation where plain digits would be too many
+/// or too few to read (Rust's `{}` and `{:.4}` write 1e300 with all its 301 digits).
+pub(crate) fn readable(x: f64, digits: usize) -> String {
+    let size = x.abs();
+    if x.is_finite() && (size == 0.0 || (1e-3..1e6).contains(&size)) {
+        format!("{x:.digits$}")
+    } else {
+        format!("{x:.digits$e}")
+    }
+}
+
+/// `x` as a master gave it, in its shortest exact form: plain digits (302.8, 0) where they
+/// are few, else scientific notation (1e300), which `{}` never uses.
+pub(crate) fn exact(x: f64) -> String {
+    let size = x.abs();
+    if !x.is_finite() || size == 0.0 || (1e-5..1e16).contains(&size) {
+        format!("{x}")
+    } else {
+        format!("{x:e}")
+    }
+}
+
 /// Values that break naive arithmetic, for the tests of each model's quick finite-output check.
 #[cfg(test)]
 pub(crate) const EXTREMES: [f64; 10] = [

@@ -1,6 +1,7 @@
 //! `MusculotendonUnit.fmu`: the MT unit of `dropjump_physics::musculotendon` behind the FMI layer.
 
 use super::domain::Domain;
+use super::{exact, readable};
 use crate::layer::calls::Interface;
 use crate::layer::instance::{first_non_finite_output, Model, StepError};
 use crate::layer::state;
@@ -8,7 +9,8 @@ use crate::layer::variables::ModelInfo;
 use dropjump_physics::curves::{Curve, ParallelElastic, Tendon};
 use dropjump_physics::musculotendon::{
     balanced_configuration, configuration, isometric_equilibrium, ActivationDynamics,
-    Configuration, EquilibriumError, LinearInput, Musculotendon, Parameters, MIN_ACTIVATION,
+    Configuration, EquilibriumError, LinearInput, Musculotendon, OutOfDomainReason, Parameters,
+    FIBRE_OVERSTRETCH, MAX_LENGTH_RATE, MIN_ACTIVATION, TENDON_FAILURE_STRAIN,
 };
 use dropjump_physics::ode::{Integrator, QuickTrials};
 
@@ -154,13 +156,27 @@ impl MusculotendonUnit {
         &self.unit.params
     }
 
-    /// Every positive length is accepted: shorter than its slack lengths the unit is slack.
+    /// Every length in (0, l_MT,max] is accepted: shorter than its slack lengths the unit is
+    /// slack; longer than `Parameters::max_mt_length` it would be torn.
     fn check_length(&self, l: f64) -> Result<f64, String> {
-        if l.is_finite() && l > 0.0 {
-            Ok(l)
-        } else {
-            Err(format!("l_MT = {l} m must be finite and positive"))
+        // The value as given in its shortest exact form (302.8, 1e300), what the unit derives
+        // from it rounded to four decimals.
+        if !(l.is_finite() && l > 0.0) {
+            return Err(format!(
+                "l_MT = {} m must be finite and positive; lengths are in metres",
+                exact(l)
+            ));
         }
+        let longest = self.params().max_mt_length();
+        if l > longest {
+            return Err(format!(
+                "l_MT = {} m is longer than the longest physical length {} m of this unit ({}: the tendon would be torn); lengths are in metres",
+                exact(l),
+                readable(longest, 4),
+                longest_formula(),
+            ));
+        }
+        Ok(l)
     }
 
     /// Every parameter and input with a declared range as (the range, its value now): the
@@ -349,10 +365,22 @@ impl MusculotendonUnit {
         let a = unit.activation;
         unit.equilibrate().map_err(|e| match e {
             EquilibriumError::TooLong { force } => format!(
-                "l_MT = {l} m is too long: the series elastic element would carry {force:.4} F_iso, more than the contractile element holds at activation {a}; no isometric start exists"
+                "l_MT = {} m is too long: the series elastic element would carry {} F_iso, more than the contractile element holds at activation {}; no isometric start exists",
+                exact(l),
+                readable(force, 4),
+                readable(a, 4),
             ),
         })
     }
+}
+
+/// How `Parameters::max_mt_length` is made, for the messages that cite it.
+fn longest_formula() -> String {
+    format!(
+        "l_T0 · {:.2} + l_Mopt · {:.1}",
+        1.0 + TENDON_FAILURE_STRAIN,
+        FIBRE_OVERSTRETCH
+    )
 }
 
 /// Output `r` (any output of the model description) in configuration `c`; `stored` gives the
@@ -593,6 +621,10 @@ impl Model for MusculotendonUnit {
         match r {
             // The configuration now depends on the inputs now, not on their rates: the
             // cache stays.
+            vr::L_MT if x.abs() > MAX_LENGTH_RATE => Err(format!(
+                "dl_MT/dt = {} m/s is faster than any musculotendon unit moves: at most {MAX_LENGTH_RATE} m/s is accepted (the fastest measured in human movement are a few m/s); lengths are in metres",
+                exact(x)
+            )),
             vr::L_MT => {
                 self.unit.input.rate = x;
                 Ok(())
@@ -635,16 +667,24 @@ impl Model for MusculotendonUnit {
         let before = Saved::of(self);
         let start = known_configuration(&self.cache, &self.known, &self.unit);
         let (report, end) = self.unit.step(t, h, start).map_err(|e| {
-            StepError::Discard(if e.fibre_at_90 {
-                format!(
+            StepError::Discard(match e.reason {
+                OutOfDomainReason::FibreAt90 => format!(
                     "at l_MT = {:.6} m, t = {:.6} s the pennated fibre would reach 90° (pennation_opt = {} rad): no fibre length of constant thickness fits",
                     e.length, e.time, self.unit.params.optimal_pennation
-                )
-            } else {
-                format!(
-                    "l_MT = {:.6} m at t = {:.6} s (extrapolated with dl_MT/dt = {} m/s) is not positive",
-                    e.length, e.time, self.unit.input.rate,
-                )
+                ),
+                OutOfDomainReason::NotPositive => format!(
+                    "l_MT = {} m at t = {:.6} s (extrapolated with dl_MT/dt = {} m/s) is not positive",
+                    readable(e.length, 6),
+                    e.time,
+                    self.unit.input.rate,
+                ),
+                OutOfDomainReason::TooLong => format!(
+                    "l_MT extrapolated with dl_MT/dt = {} m/s passes the longest physical length {} m of this unit ({}: the tendon would be torn) at t = {:.6} s, inside the step from t = {t} s over {h} s",
+                    readable(self.unit.input.rate, 4),
+                    readable(e.length, 4),
+                    longest_formula(),
+                    e.time,
+                ),
             })
         })?;
         if !outputs_finite(&end, self.params())

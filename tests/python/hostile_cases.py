@@ -105,9 +105,9 @@ class Case:
             s.terminate()
             return x
         assert phase == "failed"
-        if model == "mtu":  # l_MT extrapolated 1 m shorter within the step: below zero
-            s.setRealInputDerivatives([x.vr["l_MT"]], [1], [-1000.0])
-            h = 1e-3
+        if model == "mtu":  # l_MT extrapolated 0.5 m shorter within the step: below zero
+            s.setRealInputDerivatives([x.vr["l_MT"]], [1], [-10.0])
+            h = 0.05
         else:  # no muscle force for half a second: the ankle reaches the ground
             x.set(F_MT=0.0)
             h = 0.5

@@ -65,7 +65,29 @@ impl Parameters {
         self.tendon_slack_length
             + self.optimal_fiber_length * (SeriesElastic::slack_length() + ForceLength::roots().0)
     }
+    /// The longest physical MT length [m], l_MT,max = l_T0 · (1 + ε_T,max) + l_Mopt · λ_M,max:
+    /// the tendon at a strain no tendon survives and the fibre, along the tendon (its longest
+    /// projection whatever the pennation), stretched past the end of the force–length curve.
+    /// Longer, the unit would be torn; a length in millimetres given for metres lands here.
+    pub fn max_mt_length(&self) -> f64 {
+        self.tendon_slack_length * (1.0 + TENDON_FAILURE_STRAIN)
+            + self.optimal_fiber_length * FIBRE_OVERSTRETCH
+    }
 }
+
+/// ε_T,max: a conservative bound on the strain a tendon survives. Thesis Eq. 16 puts F_iso at
+/// 3 % strain; tensile tests of human tendons report failure at strains of the order of 10 %.
+pub const TENDON_FAILURE_STRAIN: f64 = 0.10;
+
+/// λ_M,max: a fibre length λ_SE + λ_CE, in optimal lengths, beyond the force–length curve's
+/// range: its upper root λ_CEmax = 1.316 (`ForceLength::roots`) with the SE at its slack 0.261
+/// is 1.58; past it the CE has no active force left.
+pub const FIBRE_OVERSTRETCH: f64 = 2.0;
+
+/// The fastest MT length rate |dl_MT/dt| [m/s] an input may have: several times the fastest
+/// MT-unit velocities measured in human movement (a few m/s); faster is no muscle's motion
+/// but a wrong unit or a broken master.
+pub const MAX_LENGTH_RATE: f64 = 10.0;
 
 /// Everything about the unit at one instant, given λ_MT, λ_CE and the activation. Kept to 96
 /// bytes of f64 alone (what outputs need is methods): it is copied at every RHS evaluation,
@@ -618,14 +640,24 @@ pub struct Musculotendon {
     pub trials: QuickTrials,
 }
 
-/// Why a step cannot be taken: the MT length an input reaches inside it is not positive, or
-/// (`fibre_at_90`) the pennated fibre would reach 90°, where λ_M sin φ = sin φ_opt has no
-/// solution with cos φ > 0.
+/// Why a step cannot be taken, at `length` and `time`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct OutOfDomain {
     pub length: f64,
     pub time: f64,
-    pub fibre_at_90: bool,
+    pub reason: OutOfDomainReason,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum OutOfDomainReason {
+    /// The MT length an input reaches inside the step is not positive.
+    NotPositive,
+    /// The MT length the input reaches passes [`Parameters::max_mt_length`]; `time` is where
+    /// it crosses, `length` the limit.
+    TooLong,
+    /// The pennated fibre would reach 90°, where λ_M sin φ = sin φ_opt has no solution with
+    /// cos φ > 0.
+    FibreAt90,
 }
 
 struct Dynamics<'a> {
@@ -676,7 +708,7 @@ impl<const N: usize> Rhs<N> for Dynamics<'_> {
             return Err(OutOfDomain {
                 length,
                 time: t,
-                fibre_at_90: false,
+                reason: OutOfDomainReason::NotPositive,
             });
         }
         let lambda_mt = length / u.params.optimal_fiber_length;
@@ -686,7 +718,7 @@ impl<const N: usize> Rhs<N> for Dynamics<'_> {
             return Err(OutOfDomain {
                 length,
                 time: t,
-                fibre_at_90: true,
+                reason: OutOfDomainReason::FibreAt90,
             });
         }
         self.last = c;
@@ -804,14 +836,18 @@ impl Musculotendon {
         h: f64,
         start: Option<&Configuration>,
     ) -> Result<(StepReport, Configuration), OutOfDomain> {
-        // The input is linear in t, so checking both ends of the step covers all of it.
+        // The input is linear in t, so checking both ends of the step covers all of it (the
+        // length now was checked against the longest one when it was set).
         let end = self.input.at(t + h, t);
         if !(end > 0.0) {
             return Err(OutOfDomain {
                 length: end,
                 time: t + h,
-                fibre_at_90: false,
+                reason: OutOfDomainReason::NotPositive,
             });
+        }
+        if end > self.params.max_mt_length() {
+            return Err(self.crossing_of_max_length(t));
         }
         let start = match start {
             Some(c) => *c,
@@ -820,7 +856,7 @@ impl Musculotendon {
                     return Err(OutOfDomain {
                         length: self.input.length,
                         time: t,
-                        fibre_at_90: false,
+                        reason: OutOfDomainReason::NotPositive,
                     });
                 }
                 self.configuration()
@@ -830,6 +866,22 @@ impl Musculotendon {
             self.integrate::<4>(t, h, start)
         } else {
             self.integrate::<3>(t, h, start)
+        }
+    }
+
+    /// Where the input, rising from `t`, passes the longest physical length.
+    #[cold]
+    fn crossing_of_max_length(&self, t: f64) -> OutOfDomain {
+        let longest = self.params.max_mt_length();
+        let time = if self.input.length >= longest {
+            t
+        } else {
+            t + (longest - self.input.length) / self.input.rate
+        };
+        OutOfDomain {
+            length: longest,
+            time,
+            reason: OutOfDomainReason::TooLong,
         }
     }
 

@@ -638,10 +638,11 @@ pub fn reach_cs(which: Which, phase: &str) -> Fmu {
             f.init();
             assert_eq!(f.do_step(1e-3), OK);
             let s = match which {
-                // l_MT extrapolated 1 m shorter within the step: below zero.
+                // l_MT extrapolated 0.5 m shorter within the step, at the fastest rate
+                // accepted: below zero.
                 Which::Mtu => {
-                    assert_eq!(f.set_derivative(which.input(), -1000.0), OK);
-                    f.do_step(1e-3)
+                    assert_eq!(f.set_derivative(which.input(), -10.0), OK);
+                    f.do_step(0.05)
                 }
                 // No muscle force for half a second: the ankle reaches the ground.
                 Which::Leg => {
