@@ -680,7 +680,7 @@ impl Model for MusculotendonUnit {
                 ),
                 OutOfDomainReason::TooLong => format!(
                     "l_MT extrapolated with dl_MT/dt = {} m/s passes the longest physical length {} m of this unit ({}: the tendon would be torn) at t = {:.6} s, inside the step from t = {t} s over {h} s",
-                    readable(self.unit.input.rate, 4),
+                    exact(self.unit.input.rate),
                     readable(e.length, 4),
                     longest_formula(),
                     e.time,
