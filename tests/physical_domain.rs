@@ -213,19 +213,24 @@ fn a_length_just_inside_the_longest_is_accepted_in_every_mode() {
     });
 }
 
-/// At 0.4 m with the fibre at its isometric equilibrium the tendon would carry a force no
-/// contractile element holds: initialization is refused, and the message's numbers are few
-/// digits, not the dozens of an exponential's overflow.
+/// A length set first and a tendon slack length set after it that makes it too long
+/// (0.001 · 1.10 + 0.08 · 2.0 = 0.1611 m < 0.4 m): initialization is refused with the limit.
 #[test]
-fn a_long_start_without_equilibrium_is_refused_with_readable_numbers() {
+fn a_start_length_a_later_parameter_makes_too_long_is_refused_at_initialization() {
     for standard in [Standard::Fmi2, Standard::Fmi3] {
         for iface in [Iface::Cs, Iface::Me] {
             let m = reach(standard, iface, "init");
             assert_eq!(m.set_length(0.4), OK);
+            let l_t0 = Which::Mtu.vr("l_T0");
+            let s = match &m {
+                Master::Two(f) => f.set_real(&[l_t0], &[0.001]),
+                Master::Three(f) => f.set_f64(&[l_t0], &[0.001]),
+            };
+            assert_eq!(s, OK);
             assert_eq!(m.exit(), ERROR, "{standard:?} {iface:?}");
             let said = m.message(ERROR);
             assert!(
-                said.contains("l_MT = 0.4 m is too long") && said.contains("F_iso"),
+                said.contains("l_MT = 0.4 m is longer than the longest physical length 0.1611 m"),
                 "{said}"
             );
             assert_readable(&said);

@@ -368,7 +368,7 @@ impl MusculotendonUnit {
                 "l_MT = {} m is too long: the series elastic element would carry {} F_iso, more than the contractile element holds at activation {}; no isometric start exists",
                 exact(l),
                 readable(force, 4),
-                readable(a, 4),
+                exact(a),
             ),
         })
     }
