@@ -70,7 +70,7 @@
       <Real unit="s"/>
     </ScalarVariable>
     <!-- 2 -->
-    <ScalarVariable name="l_MT" valueReference="1" causality="input" variability="continuous" description="Musculotendon length l_MT (input; its first derivative is used inside a step); must be positive">
+    <ScalarVariable name="l_MT" valueReference="1" causality="input" variability="continuous" description="Musculotendon length l_MT in metres (input; its first derivative is used inside a step). The documented limit a set and a step check, which min/max cannot state as it depends on parameters: 0 &lt; l_MT &lt;= l_T0 * 1.10 + l_Mopt * 2.0 (0.402 m at the start values), a generous bound rather than a measurement: the tendon at 10 % strain, the order of the strains at which human tendons fail, with the fibre along it at twice its optimal length, past the force-length curve; a step whose extrapolated length leaves it is discarded. Its rate |dl_MT/dt| (fmi2SetRealInputDerivatives; FMI 3.0: der(l_MT)) must be at most 10 m/s, several times the fastest musculotendon velocities measured in human movement (a few m/s)">
       <Real unit="m" displayUnit="mm" start="0.3028"/>
     </ScalarVariable>
     <!-- 3 -->

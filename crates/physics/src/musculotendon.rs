@@ -75,8 +75,9 @@ impl Parameters {
     }
 }
 
-/// ε_T,max: a conservative bound on the strain a tendon survives. Thesis Eq. 16 puts F_iso at
-/// 3 % strain; tensile tests of human tendons report failure at strains of the order of 10 %.
+/// ε_T,max: a bound, not a measurement, of the strain a tendon survives: the order of the
+/// failure strains of human tendons in tensile tests, over three times the 3 % at which the
+/// thesis' tendon carries F_iso (Eq. 16). With λ_M,max it bounds l_MT generously.
 pub const TENDON_FAILURE_STRAIN: f64 = 0.10;
 
 /// λ_M,max: a fibre length λ_SE + λ_CE, in optimal lengths, beyond the force–length curve's
