@@ -45,6 +45,22 @@ impl Phase {
     pub fn from_code(code: u8) -> Option<Phase> {
         Phase::ALL.get(code as usize).copied()
     }
+    /// What leads on from a phase a master may not know how to leave, for a refusal there to
+    /// name. After FMI 2.0's fmi2Discard (§4.2.3, state "stepFailed") no input and no step is
+    /// taken until an FMU state is restored or the instance reset; FMI 3.0 stays in Step Mode
+    /// after fmi3Discard (§4.2.1) and never enters this phase.
+    pub fn way_out(self, standard: Standard) -> Option<String> {
+        match self {
+            Phase::StepDiscarded => Some(format!(
+                "after a discarded step only {} (back to an FMU state got before the step) or \
+                 {} (back to instantiated) goes on, {} ends the run; outputs can still be read",
+                Call::SetFmuState.name(standard),
+                Call::Reset.name(standard),
+                Call::Terminate.name(standard),
+            )),
+            _ => None,
+        }
+    }
 }
 
 /// FMI 2.0 or FMI 3.0: which names the messages use.

@@ -196,7 +196,12 @@ impl<M: Model> Instance<M> {
             };
             return self.refuse_with(call, format_args!("not available in {what} instance"));
         }
-        self.refuse_with(call, format_args!("not allowed in state {phase:?}"))
+        match phase.way_out(standard) {
+            Some(way) => {
+                self.refuse_with(call, format_args!("not allowed in state {phase:?}: {way}"))
+            }
+            None => self.refuse_with(call, format_args!("not allowed in state {phase:?}")),
+        }
     }
 
     #[inline]

@@ -117,10 +117,20 @@ impl<M: Model> CoSimulation for Instance<M> {
             // FMI 2.0 enters "step failed"; after fmi3Discard the state is as before the
             // call and the master may go on, e.g. with a shorter step (FMI 3.0 §4.2.1).
             Err(StepError::Discard(why)) => {
-                if !fmi3 {
+                let way = if fmi3 {
+                    format!(
+                        "the instance stays in Step Mode as it was before the step: a shorter \
+                         step or other inputs may follow, as may {} or {}",
+                        Call::SetFmuState.name(self.standard),
+                        Call::Reset.name(self.standard),
+                    )
+                } else {
                     self.phase = Phase::StepDiscarded;
-                }
-                self.report(Status::Discard, C, &why)
+                    Phase::StepDiscarded
+                        .way_out(self.standard)
+                        .unwrap_or_default()
+                };
+                self.report(Status::Discard, C, &format!("{why}; {way}"))
             }
             Err(StepError::Error(why)) => self.report(Status::Error, C, &why),
             // The model ended the simulation inside the step, at `at`. FMI 2.0: fmi2Discard
