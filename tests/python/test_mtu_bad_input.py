@@ -159,3 +159,48 @@ def test_refusal_of_nan_length_is_logged_with_name_and_value(running):
     log = running.log()
     assert any(status == "Error" and "l_MT" in message and "nan" in message.lower()
                for status, _, message in log), f"log of {running.instance_name}: {log}"
+
+
+# The documented longest length of the default unit, l_T0 · 1.10 + l_Mopt · 2.0 (l_MT's
+# description): 0.22 m · 1.10 + 0.08 m · 2.0 = 0.4020 m.
+LONGEST = 0.22 * 1.10 + 0.08 * 2.0
+
+
+def refusal_message(mtu):
+    said = [message for status, _, message in mtu.log() if status == "Error"]
+    assert len(said) == 1, mtu.log()
+    return said[0]
+
+
+def assert_few_digits(message):
+    """No number is written with dozens of digits (a float's full expansion)."""
+    for number in "".join(c if c.isdigit() or c == "." else " " for c in message).split():
+        assert sum(c.isdigit() for c in number) <= 10, (number, message)
+
+
+@pytest.mark.parametrize("phase", ["initialization_mode", "step_mode"])
+def test_a_length_in_millimetres_for_metres_is_refused_with_the_longest_length(new_mtu, phase):
+    mtu = new_mtu()
+    mtu.slave.setupExperiment(startTime=0.0)
+    mtu.slave.enterInitializationMode()
+    if phase == "step_mode":
+        mtu.set(l_MT=L_MT_START)
+        mtu.slave.exitInitializationMode()
+        mtu.time = 0.0
+    before = mtu.get_all(OUTPUTS)
+    assert_refused(lambda: mtu.set(l_MT=L_MT_START * 1000.0))
+    said = refusal_message(mtu)
+    assert "l_MT = 302.8 m is longer than the longest physical length 0.4020 m" in said, said
+    assert "lengths are in metres" in said, said
+    assert_few_digits(said)
+    after = mtu.get_all(OUTPUTS)
+    assert all(after[n] == before[n] for n in OUTPUTS), (after, before)
+    if phase == "initialization_mode":
+        mtu.slave.exitInitializationMode()
+        mtu.time = 0.0
+    assert_still_usable(mtu, mtu.get_all(OUTPUTS))
+
+
+def test_a_length_just_inside_the_longest_is_accepted(running):
+    running.set(l_MT=LONGEST * (1 - 1e-9))
+    assert running.get("l_MT") == LONGEST * (1 - 1e-9)
