@@ -1031,4 +1031,32 @@ mod tests {
         assert!(u.step(0.0, 1e-3, None).is_err());
         assert_eq!(u.lambda_ce, before.lambda_ce);
     }
+
+    #[test]
+    fn the_longest_length_is_the_torn_tendon_with_the_overstretched_fibre() {
+        // 0.22 m · 1.10 + 0.08 m · 2.0 for the drop jump's soleus, whatever its pennation.
+        let mut p = soleus();
+        assert!((p.max_mt_length() - 0.402).abs() < 1e-15);
+        p.optimal_pennation = 0.5;
+        assert!((p.max_mt_length() - 0.402).abs() < 1e-15);
+        // Beyond the force–length curve's range with the SE at slack: no active force left.
+        let fibre = ForceLength::roots().1 + SeriesElastic::slack_length();
+        assert!(FIBRE_OVERSTRETCH > fibre && fibre > 1.5);
+    }
+
+    #[test]
+    fn a_length_passing_the_longest_is_refused_at_the_crossing_and_the_state_kept() {
+        let mut u = Musculotendon::new(soleus(), 1.0, 0.3028, 1e-8);
+        u.equilibrate().unwrap();
+        let before = u.clone();
+        u.input.rate = 10.0;
+        let e = u.step(0.1, 0.02, None).unwrap_err();
+        assert_eq!(e.reason, OutOfDomainReason::TooLong);
+        assert_eq!(e.length, soleus().max_mt_length());
+        // 0.3028 m + 10 m/s · (t − 0.1 s) = 0.402 m at t = 0.10992 s.
+        assert!((e.time - 0.10992).abs() < 1e-12, "{}", e.time);
+        assert_eq!(u.lambda_ce, before.lambda_ce);
+        // A step that ends inside is taken.
+        assert!(u.step(0.1, 0.005, None).is_ok());
+    }
 }
