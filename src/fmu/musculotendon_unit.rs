@@ -862,8 +862,14 @@ impl Model for MusculotendonUnit {
                 format!("the serialized FMU state holds values no MusculotendonUnit can have: {e}")
             })?;
         }
+        // Before initialization a later parameter may still make the length too long (the
+        // exit checks it); after it every length the unit reaches is in its domain.
+        let in_domain = !self.initialized
+            || (u.input.length > 0.0 && u.input.length <= u.params.max_mt_length());
         let settable = (MIN_ACTIVATION..=1.0).contains(&u.activation)
             && (0.0..=1.0).contains(&self.held_activation)
+            && u.input.rate.abs() <= MAX_LENGTH_RATE
+            && in_domain
             && u.integrator.step_hint > 0.0
             && (self.initialized || !self.model_exchange);
         if !finite || !settable {
