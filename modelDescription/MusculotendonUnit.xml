@@ -56,9 +56,11 @@
              input is an input of its own whose derivative attribute names it. Pairs D:I, the
              value reference D of der(input I) in the FMI 3.0 description (der(l_MT) 36,
              der(excitation) 37); FMI 2.0 masters use fmi2SetRealInputDerivatives.
+           fmi3InputDerivativeLimits: pairs D:L, |der(input)| at most L, declared in FMI 3.0 as
+             min -L and max L of der(input): dl_MT/dt at most 10 m/s (l_MT's description).
            exclusiveMin, exclusiveMax: the variables whose min (max) is itself refused, an open
              bound (FMI's min and max are closed): F_iso > 0, 0 < tolerance < 1. -->
-      <Interface fmi3InputDerivatives="36:1 37:25"
+      <Interface fmi3InputDerivatives="36:1 37:25" fmi3InputDerivativeLimits="36:10"
         exclusiveMin="F_iso l_Mopt l_T0 v_max tolerance tau_act tau_deact"
         exclusiveMax="tolerance"/>
     </Tool>

@@ -4,6 +4,7 @@
 //! (the l_MT and der(l_MT) descriptions). A length in millimetres given for metres is refused
 //! in every mode with a message a person reads, and the instance is unchanged.
 
+use dropjump_physics::musculotendon::MAX_LENGTH_RATE;
 use dropjump_testkit::fmi3::{Fmu3, Iface};
 use dropjump_testkit::{CoSimFmu, Entry, Fmu, Which, DISCARD, ERROR, OK, WARNING};
 
@@ -302,4 +303,29 @@ fn a_length_rate_faster_than_any_muscle_is_refused_and_changes_nothing() {
     assert!(m
         .message(ERROR)
         .contains("faster than any musculotendon unit"));
+}
+
+/// The FMI 3.0 description declares the rate bound the FMU checks as der(l_MT)'s range.
+#[test]
+fn the_fmi3_description_declares_the_rate_bound_on_der_l_mt() {
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/modelDescription/MusculotendonUnit.xml"
+    );
+    let d = dropjump_modeldesc::read(&std::fs::read_to_string(path).unwrap()).unwrap();
+    let (text, extras) = dropjump_modeldesc::fmi3::describe(&d).unwrap();
+    let der = extras.iter().find(|e| e.name == "der(l_MT)").unwrap();
+    assert_eq!(der.vr, DER_L_MT);
+    assert_eq!(der.limit, Some(MAX_LENGTH_RATE));
+    let element = text
+        .lines()
+        .find(|l| l.contains("name=\"der(l_MT)\""))
+        .unwrap();
+    assert!(
+        element.contains("min=\"-10\"") && element.contains("max=\"10\""),
+        "{element}"
+    );
+    // The other input derivative is not bounded.
+    let excitation = extras.iter().find(|e| e.name == "der(excitation)").unwrap();
+    assert_eq!(excitation.limit, None);
 }

@@ -84,6 +84,10 @@ pub struct Description {
     /// FMI 3.0's input derivatives: (value reference of the derivative, of its input), from
     /// `<Tool name="dropjump-fmu"><Interface fmi3InputDerivatives="D:I ..."/>`.
     pub input_derivatives: Vec<(u32, u32)>,
+    /// Bounds L of input derivatives the FMU refuses beyond |D| > L, declared in FMI 3.0 as
+    /// `min="-L" max="L"` of `der(input)`: pairs (value reference D, L), from
+    /// `<Interface fmi3InputDerivativeLimits="D:L ..."/>`.
+    pub input_derivative_limits: Vec<(u32, f64)>,
     /// The variables whose `min` (`max`) is an open bound, refused itself: FMI has no
     /// exclusive bound, so `<Interface exclusiveMin="name …" exclusiveMax="name …"/>` says so.
     pub exclusive_min: BTreeSet<String>,
@@ -265,6 +269,20 @@ pub fn parse(text: &str) -> Result<Description, String> {
                             }
                         }
                     }
+                }
+                if let Some(s) = a.get("fmi3InputDerivativeLimits") {
+                    d.input_derivative_limits = s
+                        .split_whitespace()
+                        .map(|pair| {
+                            let (der, limit) = pair.split_once(':').ok_or_else(|| {
+                                format!("fmi3InputDerivativeLimits: {pair} is not D:L")
+                            })?;
+                            let limit: f64 = limit.parse().map_err(|_| {
+                                format!("fmi3InputDerivativeLimits: {limit} is not a number")
+                            })?;
+                            Ok((number(der, "derivative value reference")?, limit))
+                        })
+                        .collect::<Result<_, String>>()?;
                 }
                 if let Some(s) = a.get("fmi3InputDerivatives") {
                     d.input_derivatives = s
@@ -464,6 +482,14 @@ pub fn check(d: &Description) -> Result<(), String> {
         }
         if d.vars.iter().any(|v| v.vr == *der) {
             fail!("input derivative {der}: the value reference is a variable's");
+        }
+    }
+    for (der, limit) in &d.input_derivative_limits {
+        if !d.input_derivatives.iter().any(|(d, _)| d == der) {
+            fail!("input derivative limit {der}: no input derivative has that value reference");
+        }
+        if !(limit.is_finite() && *limit > 0.0) {
+            fail!("input derivative limit {der}: {limit} is not finite and positive");
         }
     }
     let mut names = BTreeSet::new();

@@ -55,6 +55,8 @@ pub struct InputDerivative {
     pub input: String,
     pub unit: String,
     pub description: String,
+    /// |der(input)| beyond this is refused: declared as min = −limit, max = limit.
+    pub limit: Option<f64>,
 }
 
 /// Units the FMI 3.0-only inputs need that the FMI 2.0 description lacks: (name, base unit).
@@ -201,6 +203,11 @@ pub fn input_derivatives(d: &Description) -> Result<(Vec<InputDerivative>, NewUn
             of: v.vr,
             input: input.to_string(),
             unit: rate_unit,
+            limit: d
+                .input_derivative_limits
+                .iter()
+                .find(|(der, _)| *der == vr)
+                .map(|&(_, limit)| limit),
         });
     }
     Ok((extras, new_units))
@@ -505,16 +512,22 @@ pub fn describe(d: &Description) -> Result<(String, Vec<InputDerivative>), Strin
     // The FMI 3.0-only inputs follow the FMI 2.0 variables; no XML comment says so, since
     // some importers (OMSimulator) take a comment in ModelVariables for a variable.
     for e in &extras {
-        let a = [
+        let mut a = vec![
             attr("name", &e.name),
             attr("valueReference", &e.vr.to_string()),
             attr("causality", "input"),
             attr("variability", "continuous"),
             attr("declaredType", &unit_type(&e.unit, None)),
+        ];
+        if let Some(limit) = e.limit {
+            a.push(attr("min", &format!("{}", -limit)));
+            a.push(attr("max", &format!("{limit}")));
+        }
+        a.extend([
             attr("start", "0"),
             attr("derivative", &e.of.to_string()),
             attr("description", &e.description),
-        ];
+        ]);
         element(&mut variables, 4, "Float64", &a, "");
     }
     element(&mut s, 2, "ModelVariables", &[], &variables);
