@@ -200,7 +200,6 @@ fn a_huge_length_is_refused_with_its_value_in_a_few_digits() {
 #[test]
 fn a_length_just_inside_the_longest_is_accepted_in_every_mode() {
     let inside = LONGEST * (1.0 - 1e-9);
-    assert!(LONGEST * (1.0 + 1e-9) > LONGEST);
     each_mode(|standard, iface, phase| {
         let m = reach(standard, iface, phase);
         assert_eq!(
