@@ -49,7 +49,7 @@ impl Domain {
     #[cold]
     #[inline(never)]
     fn refusal(&self, x: f64) -> String {
-        let mut said = format!("{} = {x}", self.name);
+        let mut said = format!("{} = {}", self.name, super::exact(x));
         if !self.unit.is_empty() {
             said = format!("{said} {}", self.unit);
         }
@@ -87,9 +87,15 @@ impl Domain {
 }
 
 /// A value in a display unit, to 4 decimals without trailing zeros (60, not 60.0000).
+/// A value in a display unit, to 4 decimals without trailing zeros (scientific where plain
+/// digits would be too many or too few).
 fn shown(x: f64) -> String {
-    let s = format!("{x:.4}");
-    s.trim_end_matches('0').trim_end_matches('.').to_string()
+    let s = super::readable(x, 4);
+    if s.contains('e') {
+        s
+    } else {
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    }
 }
 
 #[cfg(test)]
@@ -118,6 +124,31 @@ mod tests {
         assert_eq!(
             POSITIVE.check(-1.0).unwrap_err(),
             "m_foot = -1 kg must be finite and positive"
+        );
+    }
+
+    #[test]
+    fn a_huge_or_tiny_value_is_printed_short() {
+        assert_eq!(
+            POSITIVE.check(-1e300).unwrap_err(),
+            "m_foot = -1e300 kg must be finite and positive"
+        );
+        let pennation = Domain {
+            name: "pennation_opt",
+            unit: "rad",
+            display: Some(("deg", 180.0 / std::f64::consts::PI)),
+            integer: false,
+            min: Some(Bound {
+                value: 0.0,
+                open: false,
+            }),
+            max: None,
+        };
+        let e = pennation.check(-1e300).unwrap_err();
+        assert!(e.len() < 80, "{e}");
+        assert!(
+            e.starts_with("pennation_opt = -1e300 rad (-5.7296e301 deg)"),
+            "{e}"
         );
     }
 
