@@ -11,35 +11,56 @@ use workloads::{
     started_muscle_fmi3, started_muscle_with_dynamics_and_pennation,
 };
 
+/// The length's rate turns every 0.5 s of simulated time (5000 steps), so over the millions
+/// of steps criterion takes the unit swings 5 mm about its start instead of drifting out of
+/// any physical length (where every step is refused).
+const SWING: u64 = 5000;
+
+fn swing_rate(k: u64) -> Option<f64> {
+    (k % SWING == 0).then(|| if (k / SWING) % 2 == 1 { -0.01 } else { 0.01 })
+}
+
+fn swing_fmi2(m: Fmi2Component, k: &mut u64) {
+    *k += 1;
+    if let Some(rate) = swing_rate(*k) {
+        let l = dropjump_fmu::fmu::musculotendon_unit::interface::vr::L_MT;
+        assert_eq!(unsafe { fmi2SetRealInputDerivatives(m, &l, 1, &1, &rate) }, 0);
+    }
+}
+
 fn muscle_step(c: &mut Criterion) {
     let m = started_muscle();
-    let mut t = 0.0;
+    let (mut t, mut k) = (0.0, 0);
     c.bench_function("MusculotendonUnit fmi2DoStep h=1e-4", |b| {
         b.iter(|| {
             let s = unsafe { fmi2DoStep(m, t, 1e-4, 1) };
             t += 1e-4;
+            swing_fmi2(m, &mut k);
             black_box(s)
         })
     });
+    assert_eq!(unsafe { fmi2DoStep(m, t, 1e-4, 1) }, 0, "the unit still steps");
     unsafe { fmi2FreeInstance(m) };
     let m = started_muscle_with_dynamics_and_pennation();
-    let mut t = 0.0;
+    let (mut t, mut k) = (0.0, 0);
     c.bench_function(
         "MusculotendonUnit fmi2DoStep h=1e-4, activation dynamics, 25° pennation",
         |b| {
             b.iter(|| {
                 let s = unsafe { fmi2DoStep(m, t, 1e-4, 1) };
                 t += 1e-4;
+                swing_fmi2(m, &mut k);
                 black_box(s)
             })
         },
     );
+    assert_eq!(unsafe { fmi2DoStep(m, t, 1e-4, 1) }, 0, "the unit still steps");
     unsafe { fmi2FreeInstance(m) };
 }
 
 fn fmi3_and_model_exchange(c: &mut Criterion) {
     let m = started_muscle_fmi3();
-    let mut t = 0.0;
+    let (mut t, mut k) = (0.0, 0u64);
     let (mut event, mut terminate, mut early, mut last) = (0, 0, 0, 0.0);
     c.bench_function("MusculotendonUnit fmi3DoStep h=1e-4", |b| {
         b.iter(|| {
@@ -56,6 +77,11 @@ fn fmi3_and_model_exchange(c: &mut Criterion) {
                 )
             };
             t += 1e-4;
+            k += 1;
+            if let Some(rate) = swing_rate(k) {
+                let der = workloads::DER_L_MT_FMI3;
+                unsafe { dropjump_fmu::ffi::fmi3::fmi3SetFloat64(m, &der, 1, &rate, 1) };
+            }
             black_box(s)
         })
     });
