@@ -17,7 +17,8 @@ use workloads::{
 const SWING: u64 = 5000;
 
 fn swing_rate(k: u64) -> Option<f64> {
-    (k % SWING == 0).then(|| if (k / SWING) % 2 == 1 { -0.01 } else { 0.01 })
+    k.is_multiple_of(SWING)
+        .then(|| if (k / SWING) % 2 == 1 { -0.01 } else { 0.01 })
 }
 
 fn swing_fmi2(m: Fmi2Component, k: &mut u64) {
