@@ -276,12 +276,22 @@ fn each_declared_range_is_accepted_just_inside_and_refused_just_outside() {
                         Value::Real(x) => format!("{} = {x}", v.name),
                         Value::Integer(x) => format!("{} = {x}", v.name),
                     };
+                    // The refusal names the variable and the value exactly, in a few digits.
+                    let names_it = |m: &String| match x {
+                        Value::Real(x) => m
+                            .split(&format!("{} = ", v.name))
+                            .nth(1)
+                            .and_then(|rest| rest.split(' ').next())
+                            .and_then(|n| n.parse::<f64>().ok())
+                            .is_some_and(|n| n.to_bits() == x.to_bits() && m.len() < 300),
+                        Value::Integer(_) => m.contains(&shown),
+                    };
                     if accepted {
                         assert_eq!(status, OK, "{standard:?} {shown}: {said:?}");
                     } else {
                         assert_eq!(status, ERROR, "{standard:?} {shown} was not refused");
                         assert!(
-                            said.iter().any(|m| m.contains(&shown)),
+                            said.iter().any(names_it),
                             "{standard:?}: no message names {shown}: {said:?}"
                         );
                     }

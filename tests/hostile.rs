@@ -856,7 +856,7 @@ fn setup(w: Which, what: &str) {
     let (tol_defined, tol, start, stop_defined, stop, word) = match what {
         "tolerance_nan" => (1, f64::NAN, 0.0, 0, 0.0, "tolerance = NaN"),
         "tolerance_inf" => (1, f64::INFINITY, 0.0, 0, 0.0, "tolerance = inf"),
-        "tolerance_negative" => (1, -1e-6, 0.0, 0, 0.0, "tolerance = -0.000001"),
+        "tolerance_negative" => (1, -1e-6, 0.0, 0, 0.0, "tolerance = -1e-6"),
         "tolerance_zero" => (1, 0.0, 0.0, 0, 0.0, "tolerance = 0"),
         "tolerance_one" => (1, 1.0, 0.0, 0, 0.0, "tolerance = 1"),
         "start_nan" => (0, 0.0, f64::NAN, 0, 0.0, "startTime = NaN"),
