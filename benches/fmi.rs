@@ -17,14 +17,18 @@ use workloads::{
 const SWING: u64 = 5000;
 
 fn swing_rate(k: u64) -> Option<f64> {
-    (k % SWING == 0).then(|| if (k / SWING) % 2 == 1 { -0.01 } else { 0.01 })
+    k.is_multiple_of(SWING)
+        .then(|| if (k / SWING) % 2 == 1 { -0.01 } else { 0.01 })
 }
 
 fn swing_fmi2(m: Fmi2Component, k: &mut u64) {
     *k += 1;
     if let Some(rate) = swing_rate(*k) {
         let l = dropjump_fmu::fmu::musculotendon_unit::interface::vr::L_MT;
-        assert_eq!(unsafe { fmi2SetRealInputDerivatives(m, &l, 1, &1, &rate) }, 0);
+        assert_eq!(
+            unsafe { fmi2SetRealInputDerivatives(m, &l, 1, &1, &rate) },
+            0
+        );
     }
 }
 
@@ -39,7 +43,11 @@ fn muscle_step(c: &mut Criterion) {
             black_box(s)
         })
     });
-    assert_eq!(unsafe { fmi2DoStep(m, t, 1e-4, 1) }, 0, "the unit still steps");
+    assert_eq!(
+        unsafe { fmi2DoStep(m, t, 1e-4, 1) },
+        0,
+        "the unit still steps"
+    );
     unsafe { fmi2FreeInstance(m) };
     let m = started_muscle_with_dynamics_and_pennation();
     let (mut t, mut k) = (0.0, 0);
@@ -54,7 +62,11 @@ fn muscle_step(c: &mut Criterion) {
             })
         },
     );
-    assert_eq!(unsafe { fmi2DoStep(m, t, 1e-4, 1) }, 0, "the unit still steps");
+    assert_eq!(
+        unsafe { fmi2DoStep(m, t, 1e-4, 1) },
+        0,
+        "the unit still steps"
+    );
     unsafe { fmi2FreeInstance(m) };
 }
 
