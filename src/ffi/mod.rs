@@ -14,7 +14,17 @@
 //! a logger that calls back on every message does not recurse. Freeing a component while a
 //! call runs on it is deferred: the running call completes and returns its own status, and
 //! the component is freed as it returns (fmi2FreeInstance and fmi3FreeInstance return
-//! nothing to refuse with).
+//! nothing to refuse with). A free from another thread while a call runs (which the
+//! standards forbid) waits for the call to end, then frees.
+//!
+//! The usual call, on a live component nobody else uses, costs one locked instruction: a
+//! compare-and-swap borrows it, and a plain store gives it back, because while a call holds
+//! a component no other thread writes the slot's word (the registry's comment has the
+//! argument). For a master that breaks the threading rules this is still sound; the costs
+//! are a free from another thread that waits as long as the running call (forever, if that
+//! call's logger waits for the freeing thread), and, once more than half a billion threads
+//! have called into the library, a free from a thread that shares a tag with the one
+//! running a call that may be lost (the instance is never freed).
 
 pub mod fmi2;
 pub mod fmi3;
@@ -22,11 +32,11 @@ pub mod fmi3;
 use crate::layer::calls::{Call, Standard};
 use crate::layer::component::{Component, Status};
 use std::any::Any;
-use std::cell::UnsafeCell;
+use std::cell::{Cell, UnsafeCell};
 use std::ffi::{c_char, c_void, CStr};
 use std::panic::{catch_unwind, AssertUnwindSafe};
-use std::sync::atomic::{AtomicBool, AtomicPtr, AtomicU16, AtomicU64, Ordering};
-use std::sync::Mutex;
+use std::sync::atomic::{AtomicBool, AtomicPtr, AtomicU16, AtomicU32, AtomicU64, Ordering};
+use std::sync::{Arc, Mutex};
 
 pub(crate) type Handle = *mut c_void;
 
@@ -34,23 +44,30 @@ pub(crate) type Handle = *mut c_void;
 /// reentrant or concurrent call reports itself while the instance's own logger is in use.
 pub(crate) type RefusalLog = Box<dyn Fn(Status, &str, &str) + Send + Sync>;
 
+/// What a refused call reads of an instance while another call borrows it. Shared, so that
+/// a refusal logs through its own reference and counts as a reader of the entry only while
+/// it copies this out, never across the master's logger.
+struct Refusals {
+    standard: Standard,
+    log: RefusalLog,
+    /// A refusal is being logged: a further one logs nothing.
+    logging: AtomicBool,
+}
+
 /// A live instance, with what a refused call may read while another call borrows it.
 struct Entry {
     /// Borrowed mutably by the one call that holds the slot busy, never otherwise.
     component: UnsafeCell<Box<dyn Component>>,
-    standard: Standard,
-    refusal_log: RefusalLog,
+    refusals: Arc<Refusals>,
     /// Whether the instance logs errors now (FMI 3.0 logs nothing with logging off), as its
     /// last fmi*SetDebugLogging left it.
     logs_errors: AtomicBool,
-    /// A refusal is being logged: a further one logs nothing.
-    logging_refusal: AtomicBool,
     /// The call that holds the slot busy (an index into `Call::ALL`), for the refusal.
     running: AtomicU16,
 }
 
 // SAFETY: `component` is only reached through a `Borrow`, which holds the slot's busy bit,
-// so by one thread at a time; every other field is immutable or atomic.
+// so by one thread at a time; every other field is immutable, atomic or Sync.
 unsafe impl Sync for Entry {}
 
 // --- The component registry ------------------------------------------------------------
@@ -61,27 +78,75 @@ unsafe impl Sync for Entry {}
 // component is freed, so an old handle no longer matches. Slots live in chunks that are
 // allocated once and never freed; only instantiation and freeing take the lock (for the
 // free list).
+//
+// Why a call costs one locked instruction, and why that is sound:
+//
+// 1. While a slot is BUSY, only the thread that holds it writes its word. A refused call
+//    counts itself in the slot's `readers`, not in the word; a free from another thread
+//    waits until the slot is idle; a free from the holding thread itself (the master's
+//    logger, inside the running call) sets FREE_PENDING, which that thread, being the same,
+//    sees when the call returns. The word carries the holder's thread tag so that a free can
+//    tell the two apart from the word alone. So the holder releases with a relaxed load
+//    (still exactly what it wrote?) and a plain release store, which no write can come
+//    between.
+// 2. A refused call may read the entry only while counted in `readers` (which outlives any
+//    entry: slots are never freed). It increments first, then re-reads the word; the freer
+//    enters FREEING first, then waits for `readers` to be 0, all SeqCst. In the one order of
+//    SeqCst operations, either the reader's re-read comes after FREEING (the reader sees it,
+//    or the next generation, and leaves the entry alone), or the reader's increment comes
+//    before the freer's read of the count (the freer waits, and the reader's decrement,
+//    Release, happens before the free). The reader copies what it needs out (an `Arc` of
+//    the logger) and leaves the count before it logs, so no wait spans a master's callback.
+// 3. A tag is a number a thread takes on its first call; after 2^29 - 1 threads the numbers
+//    repeat. Two threads with one tag break nothing but this: a free from one while the
+//    other runs a call on that instance (which the standards forbid) may be set as pending
+//    and then lost, so the instance is never freed. A thread that waits for another's call
+//    to end waits as long as that call runs (a master that frees from one thread while its
+//    logger, inside a call on another, waits for that thread deadlocks; it breaks the
+//    standards' threading rules).
 
 const CHUNK: usize = 1024;
 const CHUNKS: usize = 1024;
 
 /// Low bits of a slot's word: a call borrows the component.
 const BUSY: u64 = 1;
-/// A free came while the component was in use; whoever ends the last use frees it.
+/// A free came from the holding thread while the component was in use; the holder frees it
+/// as it releases.
 const FREE_PENDING: u64 = 2;
 /// The component is being freed.
 const FREEING: u64 = 4;
-/// One refused call is reading the entry (to log its refusal); a count from this bit up.
-const READER: u64 = 8;
-const READERS: u64 = 0xffff_fff8;
+/// The holding thread's tag, from this bit to bit 31.
+const TAG_SHIFT: u32 = 3;
+const TAGS: u32 = (1 << (32 - TAG_SHIFT)) - 1;
 
 struct Slot {
     word: AtomicU64,
     entry: AtomicPtr<Entry>,
+    /// Refused calls reading `entry` now (module comment, point 2).
+    readers: AtomicU32,
 }
 
 fn generation_of(word: u64) -> u32 {
     (word >> 32) as u32
+}
+
+fn tag_of(word: u64) -> u32 {
+    (word as u32) >> TAG_SHIFT
+}
+
+/// This thread's tag, 1 to `TAGS` (module comment, point 3).
+#[inline]
+fn my_tag() -> u32 {
+    thread_local! { static TAG: Cell<u32> = const { Cell::new(0) }; }
+    static NEXT: AtomicU32 = AtomicU32::new(0);
+    TAG.with(|t| match t.get() {
+        0 => {
+            let tag = NEXT.fetch_add(1, Ordering::Relaxed) % TAGS + 1;
+            t.set(tag);
+            tag
+        }
+        tag => tag,
+    })
 }
 
 type Chunk = [Slot; CHUNK];
@@ -120,11 +185,13 @@ fn split(handle: Handle) -> Option<(u32, u32)> {
 /// the table is full (a million live instances).
 pub(crate) fn register(component: Box<dyn Component>, refusal_log: RefusalLog) -> Handle {
     let entry = Entry {
-        standard: component.standard(),
+        refusals: Arc::new(Refusals {
+            standard: component.standard(),
+            log: refusal_log,
+            logging: AtomicBool::new(false),
+        }),
         logs_errors: AtomicBool::new(component.logs_errors()),
         component: UnsafeCell::new(component),
-        refusal_log,
-        logging_refusal: AtomicBool::new(false),
         running: AtomicU16::new(0),
     };
     let mut list = free_list();
@@ -140,6 +207,7 @@ pub(crate) fn register(component: Box<dyn Component>, refusal_log: RefusalLog) -
                 let chunk: Box<Chunk> = Box::new(std::array::from_fn(|_| Slot {
                     word: AtomicU64::new(1 << 32),
                     entry: AtomicPtr::new(std::ptr::null_mut()),
+                    readers: AtomicU32::new(0),
                 }));
                 TABLE[c].store(Box::into_raw(chunk), Ordering::Release);
             }
@@ -158,8 +226,15 @@ pub(crate) fn register(component: Box<dyn Component>, refusal_log: RefusalLog) -
 enum Refused {
     /// Not a live component (NULL, made up, freed or being freed).
     NotLive,
-    /// Live, but another call holds it.
-    Busy(Reader),
+    /// Live, but another call holds it: what its refusal logs.
+    Busy(Refusal),
+}
+
+/// What a refused call copied out of the entry of the call that holds it.
+struct Refusal {
+    refusals: Arc<Refusals>,
+    logs_errors: bool,
+    running: u16,
 }
 
 /// The one call's exclusive borrow of a component; released on drop, also on unwinding,
@@ -167,15 +242,8 @@ enum Refused {
 struct Borrow {
     slot: &'static Slot,
     index: u32,
-    generation: u32,
-    entry: &'static Entry,
-}
-
-/// A refused call's shared look at an entry, which keeps it from being freed meanwhile.
-struct Reader {
-    slot: &'static Slot,
-    index: u32,
-    generation: u32,
+    /// The word as this borrow wrote it: the handle's generation, BUSY and this thread's tag.
+    busy: u64,
     entry: &'static Entry,
 }
 
@@ -187,46 +255,43 @@ fn borrow(handle: Handle, call: Call) -> Result<Borrow, Refused> {
     let (index, generation) = split(handle).ok_or(Refused::NotLive)?;
     let s = slot(index).ok_or(Refused::NotLive)?;
     let idle = (generation as u64) << 32;
+    let busy = idle | BUSY | (my_tag() as u64) << TAG_SHIFT;
     match s
         .word
-        .compare_exchange(idle, idle | BUSY, Ordering::Acquire, Ordering::Acquire)
+        .compare_exchange(idle, busy, Ordering::Acquire, Ordering::Acquire)
     {
-        Ok(_) => match owned(s, index, generation, false) {
-            Ok(entry) => {
-                entry.running.store(call as u16, Ordering::Relaxed);
-                Ok(Borrow {
-                    slot: s,
-                    index,
-                    generation,
-                    entry,
-                })
-            }
-            Err(refused) => Err(refused),
-        },
-        Err(word) => borrow_contended(s, index, generation, word, call),
+        Ok(_) => borrowed(s, index, busy, call),
+        Err(word) => borrow_contended(s, index, busy, word, call),
     }
 }
 
-/// The entry of a slot just borrowed (`reader`: as a reader); a made-up handle of a slot
-/// that `register` is filling finds none and gives the slot back.
+/// The borrow of a slot whose word this thread just set to `busy`; a made-up handle of a
+/// slot that `register` is filling finds no entry and gives the slot back.
 #[inline]
-fn owned(
-    s: &'static Slot,
-    index: u32,
-    generation: u32,
-    reader: bool,
-) -> Result<&'static Entry, Refused> {
+fn borrowed(s: &'static Slot, index: u32, busy: u64, call: Call) -> Result<Borrow, Refused> {
     let entry = s.entry.load(Ordering::Acquire);
-    // SAFETY: the generation matched and the slot is neither freed nor being freed, and the
-    // busy bit or the reader count now keeps it so: the entry is the live one `register`
-    // made, or NULL.
+    // SAFETY: the generation matched and the slot was idle, neither freed nor being freed,
+    // and the busy bit now keeps it so: the entry is the live one `register` made, or NULL.
     match unsafe { entry.as_ref() } {
-        Some(entry) => Ok(entry),
+        Some(entry) => {
+            entry.running.store(call as u16, Ordering::Relaxed);
+            Ok(Borrow {
+                slot: s,
+                index,
+                busy,
+                entry,
+            })
+        }
         None => {
-            release(s, index, generation, if reader { READER } else { BUSY });
+            // Nothing ran, so no free came: the word is still `busy`.
+            s.word.store(busy & !(BUSY | tag_mask()), Ordering::Release);
             Err(Refused::NotLive)
         }
     }
+}
+
+const fn tag_mask() -> u64 {
+    (TAGS as u64) << TAG_SHIFT
 }
 
 #[cold]
@@ -234,44 +299,55 @@ fn owned(
 fn borrow_contended(
     s: &'static Slot,
     index: u32,
-    generation: u32,
+    busy: u64,
     mut word: u64,
     call: Call,
 ) -> Result<Borrow, Refused> {
+    let generation = generation_of(busy);
     loop {
         if generation_of(word) != generation || word & (FREE_PENDING | FREEING) != 0 {
             return Err(Refused::NotLive);
         }
-        let (next, busy) = if word & BUSY == 0 {
-            (word | BUSY, false)
-        } else if word & READERS == READERS {
-            return Err(Refused::NotLive);
-        } else {
-            (word + READER, true)
-        };
-        match s
-            .word
-            .compare_exchange_weak(word, next, Ordering::AcqRel, Ordering::Acquire)
-        {
-            Ok(_) => {
-                let entry = owned(s, index, generation, busy)?;
-                if busy {
-                    return Err(Refused::Busy(Reader {
-                        slot: s,
-                        index,
-                        generation,
-                        entry,
-                    }));
+        if word & BUSY == 0 {
+            // Idle again (an idle word has no tag).
+            match s
+                .word
+                .compare_exchange(word, busy, Ordering::Acquire, Ordering::Acquire)
+            {
+                Ok(_) => return borrowed(s, index, busy, call),
+                Err(now) => {
+                    word = now;
+                    continue;
                 }
-                entry.running.store(call as u16, Ordering::Relaxed);
-                return Ok(Borrow {
-                    slot: s,
-                    index,
-                    generation,
-                    entry,
-                });
             }
-            Err(now) => word = now,
+        }
+        // Busy: read the entry as a counted reader (module comment, point 2).
+        if s.readers.fetch_add(1, Ordering::SeqCst) >= u32::MAX / 2 {
+            s.readers.fetch_sub(1, Ordering::Release);
+            return Err(Refused::NotLive);
+        }
+        let now = s.word.load(Ordering::SeqCst);
+        let refusal = if generation_of(now) != generation || now & (FREE_PENDING | FREEING) != 0 {
+            Err(Refused::NotLive)
+        } else if now & BUSY == 0 {
+            Ok(None)
+        } else {
+            // SAFETY: counted in `readers` and seen live after that, so not freed until the
+            // count drops; the entry of this generation, or NULL.
+            match unsafe { s.entry.load(Ordering::Acquire).as_ref() } {
+                None => Err(Refused::NotLive),
+                Some(entry) => Ok(Some(Refusal {
+                    refusals: Arc::clone(&entry.refusals),
+                    logs_errors: entry.logs_errors.load(Ordering::Relaxed),
+                    running: entry.running.load(Ordering::Relaxed),
+                })),
+            }
+        };
+        s.readers.fetch_sub(1, Ordering::Release);
+        match refusal {
+            Err(refused) => return Err(refused),
+            Ok(Some(refusal)) => return Err(Refused::Busy(refusal)),
+            Ok(None) => word = now,
         }
     }
 }
@@ -287,63 +363,42 @@ impl Borrow {
 impl Drop for Borrow {
     #[inline]
     fn drop(&mut self) {
-        // The usual case: no reader came and no free.
-        let busy = (self.generation as u64) << 32 | BUSY;
-        if self
-            .slot
-            .word
-            .compare_exchange(busy, busy & !BUSY, Ordering::Release, Ordering::Relaxed)
-            .is_err()
-        {
-            release(self.slot, self.index, self.generation, BUSY);
+        // Only this thread writes the word while it is busy (module comment, point 1), so
+        // nothing comes between this load and the store.
+        if self.slot.word.load(Ordering::Relaxed) == self.busy {
+            let idle = self.busy & !(BUSY | tag_mask());
+            self.slot.word.store(idle, Ordering::Release);
+        } else {
+            release_freeing(self.slot, self.index, self.busy);
         }
     }
 }
 
-impl Drop for Reader {
-    fn drop(&mut self) {
-        release(self.slot, self.index, self.generation, READER);
-    }
-}
-
-/// Ends a use (`BUSY` or one `READER`) of the slot; the last use frees a pending free.
+/// The release of a borrow during which its own thread freed the component (FREE_PENDING,
+/// the only other word it can find): frees it now.
 #[cold]
 #[inline(never)]
-fn release(s: &'static Slot, index: u32, generation: u32, used: u64) {
-    let mut word = s.word.load(Ordering::Acquire);
-    loop {
-        let rest = word - used;
-        let last = rest & (BUSY | READERS) == 0;
-        let (next, free) = if rest & FREE_PENDING != 0 && last {
-            ((rest & !FREE_PENDING) | FREEING, true)
-        } else {
-            (rest, false)
-        };
-        match s
-            .word
-            .compare_exchange_weak(word, next, Ordering::AcqRel, Ordering::Acquire)
-        {
-            Ok(_) => {
-                if free {
-                    free_slot(s, index, generation);
-                }
-                return;
-            }
-            Err(now) => word = now,
-        }
-    }
+fn release_freeing(s: &'static Slot, index: u32, busy: u64) {
+    debug_assert_eq!(s.word.load(Ordering::Relaxed), busy | FREE_PENDING);
+    let freeing = (busy & !(BUSY | tag_mask())) | FREEING;
+    s.word.swap(freeing, Ordering::SeqCst);
+    free_slot(s, index, generation_of(busy));
 }
 
-/// Frees the component of a slot in state FREEING, and the FMU states it made, and opens
-/// the slot to the next instance.
+/// Frees the component of a slot in state FREEING, once no refused call reads it, and the
+/// FMU states it made, and opens the slot to the next instance.
 fn free_slot(s: &'static Slot, index: u32, generation: u32) {
+    while s.readers.load(Ordering::SeqCst) != 0 {
+        std::thread::yield_now();
+    }
     let entry = s.entry.swap(std::ptr::null_mut(), Ordering::AcqRel);
     // Wrapping past u32::MAX reuses old generations only after 4 billion frees of one slot.
     let next = generation.wrapping_add(1).max(1);
     s.word.store((next as u64) << 32, Ordering::Release);
     if !entry.is_null() {
         // SAFETY: made by Box::into_raw in `register`, taken out of the slot above, once; no
-        // borrow or reader holds it (the FREEING state was entered with none).
+        // borrow holds it (FREEING was entered from idle, or by the borrow's own release)
+        // and no reader (the count was 0 after FREEING).
         let _ = catch_unwind(AssertUnwindSafe(|| drop(unsafe { Box::from_raw(entry) })));
     }
     free_states_of(((generation as u64) << 32 | (index as u64 + 1)) as usize as Handle);
@@ -362,23 +417,29 @@ pub(crate) fn unregister(handle: Handle) -> bool {
         if generation_of(word) != generation || word & (FREE_PENDING | FREEING) != 0 {
             return false;
         }
-        let in_use = word & (BUSY | READERS) != 0;
-        let next = if in_use {
-            word | FREE_PENDING
+        if word & BUSY != 0 && tag_of(word) != my_tag() {
+            // Another thread's call: wait for its end (module comment, points 1 and 3).
+            std::thread::yield_now();
+            word = s.word.load(Ordering::Acquire);
+            continue;
+        }
+        // Idle, or busy with a call of this thread's, which is below on this stack.
+        let (next, now) = if word & BUSY != 0 {
+            (word | FREE_PENDING, false)
         } else {
-            word | FREEING
+            (word | FREEING, true)
         };
         match s
             .word
-            .compare_exchange_weak(word, next, Ordering::AcqRel, Ordering::Acquire)
+            .compare_exchange(word, next, Ordering::SeqCst, Ordering::Acquire)
         {
             Ok(_) => {
-                if !in_use {
+                if now {
                     free_slot(s, index, generation);
                 }
                 return true;
             }
-            Err(now) => word = now,
+            Err(w) => word = w,
         }
     }
 }
@@ -395,7 +456,7 @@ pub(crate) fn with(
     let mut borrowed = match borrow(handle, call) {
         Ok(b) => b,
         Err(Refused::NotLive) => return Status::Error,
-        Err(Refused::Busy(reader)) => return refuse_busy(&reader, standard, call),
+        Err(Refused::Busy(refusal)) => return refuse_busy(&refusal, standard, call),
     };
     let entry = borrowed.entry;
     let component = borrowed.component();
@@ -422,22 +483,20 @@ pub(crate) fn with(
 /// The refusal of a call on a component another call is using.
 #[cold]
 #[inline(never)]
-fn refuse_busy(reader: &Reader, standard: Standard, call: Call) -> Status {
-    let entry = reader.entry;
-    if entry.logs_errors.load(Ordering::Relaxed)
-        && !entry.logging_refusal.swap(true, Ordering::AcqRel)
-    {
+fn refuse_busy(refusal: &Refusal, standard: Standard, call: Call) -> Status {
+    let r = &refusal.refusals;
+    if refusal.logs_errors && !r.logging.swap(true, Ordering::AcqRel) {
         let running = Call::ALL
-            .get(entry.running.load(Ordering::Relaxed) as usize)
-            .map_or("another call", |c| c.name(entry.standard));
+            .get(refusal.running as usize)
+            .map_or("another call", |c| c.name(r.standard));
         let message = format!(
             "{}: refused: {running} is running on this instance (the call came from the logger, or from another thread at the same time)",
             call.name(standard)
         );
         let _ = catch_unwind(AssertUnwindSafe(|| {
-            (entry.refusal_log)(Status::Error, "logStatusError", &message)
+            (r.log)(Status::Error, "logStatusError", &message)
         }));
-        entry.logging_refusal.store(false, Ordering::Release);
+        r.logging.store(false, Ordering::Release);
     }
     Status::Error
 }
