@@ -562,7 +562,21 @@ fn bad_values_of_the_new_variables_are_refused_naming_the_value() {
             let f = muscle_in_init(|_| {});
             let before = f.value(name);
             assert_eq!(set(&f, name, x), ERROR, "{name} = {x}");
-            f.assert_logged(&[name, &format!("{x}")]);
+            f.assert_logged(&[name]);
+            // The message gives the value exactly, in a few digits.
+            let exact = |m: &str| {
+                m.split(&format!("{name} = "))
+                    .nth(1)
+                    .and_then(|rest| rest.split(' ').next())
+                    .and_then(|n| n.parse::<f64>().ok())
+                    .is_some_and(|n| n.to_bits() == x.to_bits() || (n.is_nan() && x.is_nan()))
+            };
+            let log = f.log();
+            assert!(
+                log.iter()
+                    .any(|(s, _, m)| *s == ERROR && exact(m) && m.len() < 200),
+                "no Error message gives {name} = {x}: {log:?}"
+            );
             assert_eq!(
                 f.value(name).to_bits(),
                 before.to_bits(),
