@@ -1,5 +1,5 @@
 //! The coupled drop jump with both FMUs in Model Exchange, integrated as one ODE by a Rust
-//! master through the FMI 2.0 C functions (benches/workloads.rs): it reaches the converged
+//! master through the FMI 2.0 C functions (dropjump_testkit::workloads): it reaches the converged
 //! poses of the co-simulation runs (h → 0), with no coupling error to converge away.
 
 use dropjump_testkit::workloads;

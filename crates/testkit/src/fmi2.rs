@@ -441,7 +441,7 @@ impl CoSimFmu for Fmu {
     }
 }
 
-/// FNV-1a 64, the checksum of the serialized state format (src/fmi2/state.rs), so a test can
+/// FNV-1a 64, the checksum of the serialized state format (src/layer/state.rs), so a test can
 /// build blobs that pass the checksum and must be refused for what they hold.
 pub fn fnv1a(bytes: &[u8]) -> u64 {
     bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, &b| {
