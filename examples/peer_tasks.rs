@@ -1,7 +1,7 @@
 //! The MusculotendonUnit on a prescribed-length task of `scripts/bench_peers.sh`, driven
 //! through the exported C functions the way a master drives them, and timed.
 //!
-//! `peer_tasks TASK.csv --step H [--tolerance TOL] [--repeat N] [--out FORCE.csv]`
+//! `peer_tasks TASK.csv --step H [--tolerance TOL] [--repeat N] [--out FORCE.csv] [--floor]`
 //!
 //! TASK.csv is `time,l_MT,v_MT,activation` sampled every 1e-4 s (`benches/peers/tasks.py`).
 //! At each communication point t_k = k·H the unit gets l_MT(t_k) and its rate from the cubic
@@ -10,11 +10,19 @@
 //! a timed run is instantiation, initialization, every step with its set and get calls, and
 //! freeing. It prints `{"steps": …, "median_s": …, "min_s": …, "repeats": …}` and writes
 //! `time,F_MT` at every multiple of 1 ms (the comparison grid) to FORCE.csv.
+//!
+//! `--floor` runs the bare floor instead, the limit the FMU's step is read against: the same
+//! equations (`dropjump_physics`, the FMU's start parameters) in plain Rust, no FMI, one
+//! explicit Euler step of λ_CE per communication step, so one force-balance solve a step
+//! and no error control.
 
 use dropjump_testkit::workloads;
 
 use dropjump_fmu::ffi::fmi2::*;
-use dropjump_fmu::fmu::musculotendon_unit::interface::{vr, GUID};
+use dropjump_fmu::fmu::musculotendon_unit::interface::{start, vr, GUID};
+use dropjump_physics::musculotendon::{
+    configuration, isometric_equilibrium, Parameters, MIN_ACTIVATION,
+};
 use std::time::Instant;
 
 const SAMPLE: f64 = 1e-4;
@@ -101,6 +109,31 @@ fn run(
     Ok(())
 }
 
+/// The bare floor: F_MT at every communication point from explicit Euler steps of λ_CE.
+fn floor(inputs: &[[f64; 2]], h: f64, force: &mut [f64]) -> Result<(), String> {
+    let p = Parameters {
+        max_isometric_force: start::F_ISO,
+        optimal_fiber_length: start::L_MOPT,
+        tendon_slack_length: start::L_T0,
+        max_velocity: start::V_MAX,
+        optimal_pennation: start::PENNATION_OPT,
+    };
+    let per_l = 1.0 / p.optimal_fiber_length;
+    let [length, activation] = inputs[0];
+    let a = activation.max(MIN_ACTIVATION);
+    let mut lambda_ce = isometric_equilibrium(&p, length * per_l, a)
+        .map_err(|e| format!("no isometric start: {e:?}"))?;
+    let mut lambda_se = f64::NAN;
+    for (k, &[length, activation]) in inputs.iter().enumerate() {
+        let a = activation.max(MIN_ACTIVATION);
+        let c = configuration(&p, length * per_l, lambda_ce, a, lambda_se);
+        force[k] = c.phi_t * p.max_isometric_force;
+        lambda_se = c.lambda_se;
+        lambda_ce += h * c.lambda_ce_rate(&p);
+    }
+    Ok(())
+}
+
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     let option = |name: &str| {
@@ -124,7 +157,12 @@ fn main() {
     let mut times = Vec::with_capacity(repeat);
     for _ in 0..repeat.max(1) {
         let start = Instant::now();
-        if let Err(e) = run(&inputs, &rates, h, tolerance, &mut force) {
+        let done = if args.iter().any(|a| a == "--floor") {
+            floor(&inputs, h, &mut force)
+        } else {
+            run(&inputs, &rates, h, tolerance, &mut force)
+        };
+        if let Err(e) = done {
             eprintln!("{e}");
             std::process::exit(1);
         }

@@ -1,5 +1,7 @@
 """This project's MusculotendonUnit on the peers tasks: from Rust through the C ABI of the rlib
-(examples/peer_tasks.rs) and the packaged fmus/MusculotendonUnit.fmu through fmpy.
+(examples/peer_tasks.rs) and the packaged fmus/MusculotendonUnit.fmu through fmpy, and the
+bare floor the FMU's step is read against (`peer_tasks --floor`: one explicit Euler step of
+the same equations per communication step, in plain Rust, no FMI, no error control).
 
 Both set l_MT, its rate (fmi2SetRealInputDerivatives) and the activation at every
 communication point and read F_MT after every fmi2DoStep. The reference is the same FMU at
@@ -22,13 +24,16 @@ FMU = tasks.ROOT / "fmus" / "MusculotendonUnit.fmu"
 REFERENCE = (1e-5, 1e-12)
 RUST_RUNS = [(1e-4, 1e-8), (2e-4, 1e-8), (5e-4, 1e-8), (1e-3, 1e-8), (1e-4, 1e-6)]
 FMPY_RUNS = [(1e-4, 1e-8), (1e-3, 1e-8)]
+FLOOR = "bare floor: the same equations, explicit Euler, plain Rust"
 
 
-def rust(task, h, tol, repeat):
-    trace = tasks.WORK / "traces" / f"rust_{task.name}_{h:g}_{tol:g}.csv"
+def rust(task, h, tol, repeat, floor=False):
+    kind = "floor" if floor else "rust"
+    trace = tasks.WORK / "traces" / f"{kind}_{task.name}_{h:g}_{tol:g}.csv"
     done = subprocess.run([str(RUST), str(tasks.WORK / f"{task.name}.csv"), "--step", f"{h:g}",
                            "--tolerance", f"{tol:g}", "--repeat", str(repeat), "--out",
-                           str(trace)], capture_output=True, text=True, timeout=300)
+                           str(trace)] + (["--floor"] if floor else []),
+                          capture_output=True, text=True, timeout=300)
     if done.returncode != 0:
         raise RuntimeError(done.stderr.strip() or f"exit {done.returncode}")
     return json.loads(done.stdout), np.loadtxt(trace, delimiter=",", skiprows=1)[:, 1]
@@ -98,6 +103,18 @@ def main():
             except Exception as e:
                 row["failure"] = f"{type(e).__name__}: {e}"
             out.append(row)
+        # The bare floor: the same equations, one explicit Euler step each, no FMI.
+        row = {"contender": FLOOR, "task": name, "method": "explicit Euler",
+               "setting": "h = 0.0001 s"}
+        try:
+            timing, force = rust(task, 1e-4, 1e-8, repeat=9 if task.duration < 1 else 5,
+                                 floor=True)
+            row.update(steps=timing["steps"], wall_median_s=timing["median_s"],
+                       wall_min_s=timing["min_s"], repeats=timing["repeats"],
+                       error=tasks.relative_error(force, reference))
+        except Exception as e:
+            row["failure"] = f"{type(e).__name__}: {e}"
+        out.append(row)
         for h, tol in FMPY_RUNS:
             row = {"contender": "MusculotendonUnit, fmpy 0.3.32", "task": name,
                    "method": "fmi2DoStep", "setting": f"h = {h:g} s, tol {tol:g}"}

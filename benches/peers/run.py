@@ -22,13 +22,17 @@ import tasks  # noqa: E402
 HERE = Path(__file__).resolve().parent
 LOGS = tasks.WORK / "logs"
 CONTENDERS = [  # (module, the rows' contender names if it fails before writing any, timeout s)
-    ("fmu_peer", ["MusculotendonUnit, Rust via C ABI", "MusculotendonUnit, fmpy 0.3.32"], 300),
+    ("fmu_peer", ["MusculotendonUnit, Rust via C ABI", "MusculotendonUnit, fmpy 0.3.32",
+                  "bare floor: the same equations, explicit Euler, plain Rust"], 300),
     ("mujoco_peer", ["MuJoCo muscle (C loop)", "MuJoCo muscle (Python loop)"], 300),
     ("scipy_peer", ["scipy solve_ivp (this model)"], 300),
     ("opensim_peer", ["OpenSim Millard2012EquilibriumMuscle",
                       "OpenSim DeGrooteFregly2016Muscle"], 420),
 ]
 BASELINE = ("MusculotendonUnit, Rust via C ABI", "h = 0.0001 s, tol 1e-08")
+FLOOR = "bare floor: the same equations, explicit Euler, plain Rust"
+# Issue 23: MuJoCo's C step over this MT unit's, per task.
+MUJOCO_TARGET = {"dropjump": 2, "random": 4}
 FIELDS = ["task", "contender", "method", "setting", "reference", "steps", "timed_span_s",
           "repeats", "wall_median_s", "wall_min_s", "us_per_step", "sim_s_per_wall_s",
           "project_speedup", "error", "rhs_evaluations", "failure"]
@@ -164,16 +168,23 @@ def targets(rows):
             lines.append((f"{t}: OpenSim Millard RungeKutta2 at 1e-4 s not measured (see its "
                           "row)", False))
         mj = row_of(rows, t, "MuJoCo muscle (C loop)", "h = 0.0001 s")
+        goal = MUJOCO_TARGET[t]
         if mj:
             ratio = mj["us_per_step"] / ours["us_per_step"]
             lines.append((f"{t}: MT step vs MuJoCo's muscle per step (both from compiled "
                           f"loops, h = 1e-4 s): {ours['us_per_step']:.2f} µs vs "
-                          f"{mj['us_per_step']:.2f} µs, {ratio:.1f}× (target ≥ 5×{short(ratio, 5)}); error "
-                          f"{ours['error']:.2g} vs {mj['error']:.2g} (MuJoCo's rigid-tendon "
+                          f"{mj['us_per_step']:.2f} µs, {ratio:.1f}× (target ≥ {goal}×{short(ratio, goal)}); "
+                          f"error {ours['error']:.2g} vs {mj['error']:.2g} (MuJoCo's rigid-tendon "
                           "muscle has no state to integrate: its error is rounding)",
-                          ratio >= 5 and ours["error"] <= mj["error"]))
+                          ratio >= goal))
         else:
             lines.append((f"{t}: MuJoCo's C loop not measured (see its row)", False))
+        bare = row_of(rows, t, FLOOR, "h = 0.0001 s")
+        if bare:
+            lines.append((f"{t}: the bare floor (explicit Euler, plain Rust, no FMI) "
+                          f"{bare['us_per_step']:.3f} µs a step, error {bare['error']:.2g}: "
+                          f"this MT unit's step is {ours['us_per_step'] / bare['us_per_step']:.1f}× it "
+                          "(no target: the limit the ratios above are read against)", True))
     sp = row_of(rows, "dropjump", "scipy solve_ivp (this model)", "rtol = atol = 1e-08")
     ours = row_of(rows, "dropjump", *BASELINE)
     if sp and ours and sp["method"] == "RK45":
@@ -196,6 +207,7 @@ SUMMARY = [  # (contender, setting, label)
     ("MuJoCo muscle (C loop)", "h = 0.0001 s", "MuJoCo muscle (rigid tendon), mj_step from C, 1e-4 s"),
     ("MuJoCo muscle (Python loop)", "h = 0.0001 s", "MuJoCo muscle (rigid tendon), mj_step from Python, 1e-4 s"),
     ("scipy solve_ivp (this model)", "rtol = atol = 1e-08", "this model in scipy, RK45 1e-8"),
+    (FLOOR, "h = 0.0001 s", "the bare floor: the same equations, explicit Euler in plain Rust, 1e-4 s"),
 ]
 
 

@@ -48,6 +48,7 @@ pub(crate) type RefusalLog = Box<dyn Fn(Status, &str, &str) + Send + Sync>;
 /// a refusal logs through its own reference and counts as a reader of the entry only while
 /// it copies this out, never across the master's logger.
 struct Refusals {
+    /// The standard whose instantiate function made the component; every call checks it.
     standard: Standard,
     log: RefusalLog,
     /// A refusal is being logged: a further one logs nothing.
@@ -447,6 +448,8 @@ pub(crate) fn unregister(handle: Handle) -> bool {
 /// Runs `f` on the component behind `handle`, catching panics; NULL, foreign or freed handles
 /// and instances of the other standard get `error` without anything being touched, and a
 /// component another call is using gets `error` with one message (module documentation).
+/// Inlined into each exported function, where `standard` and `call` are constants.
+#[inline(always)]
 pub(crate) fn with(
     handle: Handle,
     standard: Standard,
@@ -460,7 +463,7 @@ pub(crate) fn with(
     };
     let entry = borrowed.entry;
     let component = borrowed.component();
-    if component.standard() != standard {
+    if entry.refusals.standard != standard {
         return component.refuse_as(
             call.name(standard),
             "the instance was made by the other FMI version's instantiate function",

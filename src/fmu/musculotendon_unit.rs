@@ -52,6 +52,11 @@ pub struct MusculotendonUnit {
     /// starts from it (its dλ_CE/dt is the first stage). Its λ_SE and SE exponential are part
     /// of the serialized state, so a restored instance continues bit for bit.
     known: Option<(KnownAt, Configuration)>,
+    /// A length set in step mode moved the unit away from where its configuration was
+    /// solved: the energy stored there (F_iso · l_Mopt). The master's work on that elastic
+    /// jump, W_MT's share, is booked when the configuration at the new length is solved
+    /// ([`Self::configuration`]). `Some` only while `cache` is `None`.
+    jump_from: Option<f64>,
 }
 
 /// What a configuration depends on besides activation and λ_CE (which it holds): l_MT now
@@ -222,9 +227,10 @@ impl MusculotendonUnit {
         known_configuration(&self.cache, &self.known, &self.unit)
     }
 
-    /// The configuration now, solved at most once per state. Before initialization ends, the
-    /// CE is placed at its isometric equilibrium for the current inputs, so initial unknowns
-    /// are the values the FMU starts with.
+    /// The configuration now, solved at most once per state: a set in step mode only stores
+    /// its value, and the first read or step after it solves. Before initialization ends,
+    /// the CE is placed at its isometric equilibrium for the current inputs, so initial
+    /// unknowns are the values the FMU starts with.
     fn configuration(&mut self) -> &Configuration {
         if self.cache.is_none() {
             let c = match self.known_configuration() {
@@ -234,6 +240,10 @@ impl MusculotendonUnit {
             self.cache = Some(c);
             if self.initialized {
                 self.known = Some((KnownAt::of(&self.unit), c));
+                if let Some(energy_before) = self.jump_from.take() {
+                    let (t, se, pe) = c.stored_energy(self.params().tendon_slack());
+                    self.unit.work_mt += t + se + pe - energy_before;
+                }
             }
         }
         match &self.cache {
@@ -485,6 +495,7 @@ impl Model for MusculotendonUnit {
             start_pending: false,
             cache: None,
             known: None,
+            jump_from: None,
         }
     }
 
@@ -498,7 +509,13 @@ impl Model for MusculotendonUnit {
             vr::TAU_ACT => self.activation_times.activation_time,
             vr::TAU_DEACT => self.activation_times.deactivation_time,
             vr::PENNATION_OPT => p.optimal_pennation,
-            vr::W_MT => self.work_mt() * p.max_isometric_force * p.optimal_fiber_length,
+            vr::W_MT => {
+                // A length set since the last solve has work to book first.
+                if self.jump_from.is_some() {
+                    self.configuration();
+                }
+                self.work_mt() * p.max_isometric_force * p.optimal_fiber_length
+            }
             vr::W_CE => self.unit.work_ce * p.max_isometric_force * p.optimal_fiber_length,
             vr::F_ISO => p.max_isometric_force,
             vr::L_MOPT => p.optimal_fiber_length,
@@ -549,45 +566,22 @@ impl Model for MusculotendonUnit {
         if !self.initialized {
             return self.assign(r, x);
         }
-        // In step mode only inputs can be set: the new configuration is solved now (the next
-        // read needs it anyway) and refused, with the inputs as they were, if an output of it
-        // is not finite. `known` is untouched until then, and while initialized `cache` is
-        // only ever `known`'s configuration, so the inputs and flags are all there is to restore.
-        // A length set away from where the unit is moves it at once, with λ_CE held: the
-        // master does the work F_MT dl_MT = dE of that elastic deformation (∂E/∂λ_MT = φ_T at
-        // fixed λ_CE), which W_MT counts. A new start (start_pending) zeroes the work instead.
-        let length = self.unit.input.length;
-        let jump = r == vr::L_MT && !self.start_pending && x != length;
+        // In step mode only inputs can be set, each checked against its range and stored; the
+        // configuration they give is solved by the next read or step (`configuration`). A
+        // length set away from where the unit is moves it at once, with λ_CE held: the master
+        // does the work F_MT dl_MT = dE of that elastic deformation (∂E/∂λ_MT = φ_T at fixed
+        // λ_CE), which W_MT counts from the energy here. A new start (start_pending) zeroes
+        // the work instead.
+        let jump = r == vr::L_MT
+            && !self.start_pending
+            && x != self.unit.input.length
+            && self.jump_from.is_none();
         let energy_before = if jump { self.stored_energy() } else { 0.0 };
-        let before = Saved::of(self);
         self.assign(r, x)?;
-        // The configuration a step ended with (a master setting the length the step ended
-        // at) was checked then.
-        if self.known_configuration().is_some() {
-            if jump {
-                self.unit.work_mt += self.stored_energy() - energy_before;
-            }
-            return Ok(());
+        if jump {
+            self.jump_from = Some(energy_before);
         }
-        let c = self.unit.configuration();
-        if outputs_finite(&c, self.params()) {
-            self.cache = Some(c);
-            self.known = Some((KnownAt::of(&self.unit), c));
-            if jump {
-                self.unit.work_mt += self.stored_energy() - energy_before;
-            }
-            return Ok(());
-        }
-        self.cache = Some(c);
-        let bad = first_non_finite_output(self).unwrap_or_default();
-        self.cache = None;
-        before.restore(self);
-        let name = interface::INFO
-            .variables
-            .iter()
-            .find(|v| v.vr == r)
-            .map_or("?", |v| v.name);
-        Err(format!("{name} = {x} would make {bad}"))
+        Ok(())
     }
 
     fn set_tolerance(&mut self, tolerance: f64) -> Result<(), String> {
@@ -664,6 +658,20 @@ impl Model for MusculotendonUnit {
     }
 
     fn do_step(&mut self, t: f64, h: f64) -> Result<Option<String>, StepError> {
+        // The step starts from the configuration at the inputs as set: a set since the last
+        // step or read is solved here, and checked, as the end of every step is.
+        if self.cache.is_none() {
+            let p = *self.params();
+            if !outputs_finite(self.configuration(), &p) {
+                let bad = first_non_finite_output(self).unwrap_or_default();
+                return Err(StepError::Discard(format!(
+                    "the inputs as set (l_MT = {} m, activation = {}, excitation = {}) give a non-finite {bad}: no step starts from there",
+                    exact(self.unit.input.length),
+                    exact(self.activation_input),
+                    exact(self.unit.excitation.length),
+                )));
+            }
+        }
         let before = Saved::of(self);
         let start = known_configuration(&self.cache, &self.known, &self.unit);
         let (report, end) = self.unit.step(t, h, start).map_err(|e| {
@@ -753,6 +761,10 @@ impl Model for MusculotendonUnit {
         let &[lambda_ce, activation, work_ce] = x else {
             unreachable!("the layer checks the number of states")
         };
+        // The work of a length set since the last solve is booked at the states it was set at.
+        if self.jump_from.is_some() {
+            self.configuration();
+        }
         if !(lambda_ce > 0.0) {
             return Err(format!("lambda_CE = {lambda_ce} is not positive"));
         }
@@ -822,9 +834,14 @@ impl Model for MusculotendonUnit {
 
     fn write_state(&self, w: &mut state::Writer) {
         let mut copy = self.clone();
-        let mut known = self
+        // A state holds its configuration solved and a length jump's work booked, as a read
+        // now would leave them; this instance books the same when it next solves.
+        if copy.initialized {
+            copy.configuration();
+        }
+        let mut known = copy
             .initialized
-            .then(|| self.known_configuration())
+            .then(|| copy.known_configuration())
             .flatten()
             .map_or([f64::NAN; 2], |c| [c.lambda_se, c.se_exponential]);
         copy.fields(w, &mut known)
@@ -836,6 +853,7 @@ impl Model for MusculotendonUnit {
         self.fields(r, &mut known)?;
         self.cache = None;
         self.known = None;
+        self.jump_from = None;
         let u = &self.unit;
         let longest_wait = (1 << QuickTrials::MAX_BACKOFF) - 1;
         if u.trials.failures > QuickTrials::MAX_BACKOFF || u.trials.wait > longest_wait as u32 {

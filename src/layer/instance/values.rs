@@ -82,6 +82,22 @@ impl<M: Model> Instance<M> {
         })
     }
 
+    #[cold]
+    #[inline(never)]
+    fn refuse_non_finite(&mut self, vr: &[u32], out: &[f64]) -> Status {
+        let (r, x) = vr
+            .iter()
+            .zip(out)
+            .find(|(_, x)| !x.is_finite())
+            .expect("a non-finite value was read");
+        let name = M::info().variable(*r, Kind::Real).map_or("?", |v| v.name);
+        self.report(
+            Status::Error,
+            Call::GetReal,
+            &format!("{name} = {x} is not finite at the inputs as set: set them back inside the model's domain"),
+        )
+    }
+
     /// Whether an FMI 3.0 call names an input-derivative variable (`der(l_MT)`, ...).
     #[inline]
     fn names_input_derivative(&self, vr: &[u32]) -> bool {
@@ -178,13 +194,19 @@ impl<M: Model> Values for Instance<M> {
         if self.names_input_derivative(vr) {
             return self.get_reals_with_input_derivatives(vr, out);
         }
-        self.get_values(Call::GetReal, Kind::Real, vr, out, |m, v, time| {
+        let status = self.get_values(Call::GetReal, Kind::Real, vr, out, |m, v, time| {
             if v.causality == Causality::Independent {
                 time
             } else {
                 m.get_real(v.vr)
             }
-        })
+        });
+        // A set input is solved when it is read (a model checks its steps' ends, not each
+        // set): a master never gets a non-finite number with fmi2OK.
+        if status == Status::Ok && !out.iter().all(|x| x.is_finite()) {
+            return self.refuse_non_finite(vr, out);
+        }
+        status
     }
 
     fn get_integer(&mut self, call: Call, vr: &[u32], out: &mut [i32]) -> Status {
