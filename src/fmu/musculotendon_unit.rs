@@ -1119,4 +1119,65 @@ mod tests {
             assert_eq!(d.check(value), Ok(value), "{}", d.name);
         }
     }
+
+    /// A length set in step mode is stored, not solved; the read that solves it books the
+    /// master's work on the elastic jump, ∫ F_MT dl_MT at fixed λ_CE (Simpson's rule over
+    /// the force balance here, not the energy the unit books it from), and the step starts
+    /// from it.
+    #[test]
+    fn a_length_set_in_step_mode_is_solved_when_read_and_its_jump_work_booked() {
+        let mut m = started(Some(0.3028), None);
+        m.do_step(0.0, 1e-4).unwrap();
+        let p = *m.params();
+        let lambda_ce = m.unit.lambda_ce;
+        let activation = m.unit.activation;
+        let from = m.unit.input.length;
+        let work_before = m.get_real(vr::W_MT);
+        let to = from + 2e-3;
+        m.set_real(vr::L_MT, to).unwrap();
+        assert!(
+            m.cache.is_none() && m.jump_from.is_some(),
+            "the set solved at once"
+        );
+        let force = |l: f64| {
+            configuration(
+                &p,
+                l / p.optimal_fiber_length,
+                lambda_ce,
+                activation,
+                f64::NAN,
+            )
+            .phi_t
+                * p.max_isometric_force
+        };
+        let n = 200;
+        let dl = (to - from) / n as f64;
+        let simpson: f64 = (0..=n)
+            .map(|k| {
+                let w = if k == 0 || k == n {
+                    1.0
+                } else if k % 2 == 1 {
+                    4.0
+                } else {
+                    2.0
+                };
+                w * force(from + k as f64 * dl)
+            })
+            .sum::<f64>()
+            * dl
+            / 3.0;
+        let booked = m.get_real(vr::W_MT) - work_before;
+        assert!(m.jump_from.is_none());
+        assert!(
+            (booked - simpson).abs() <= 1e-9 * simpson.abs(),
+            "booked {booked} J, ∫ F dl = {simpson} J"
+        );
+        let f = m.get_real(vr::F_MT);
+        assert!(
+            (f - force(to)).abs() <= 1e-12 * f,
+            "F_MT {f} N at the length set"
+        );
+        m.set_real(vr::L_MT, to + 1e-3).unwrap();
+        assert!(m.do_step(1e-4, 1e-4).is_ok());
+    }
 }
