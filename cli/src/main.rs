@@ -168,7 +168,12 @@ fn fmus_for_run(dir: &Path, given: bool) -> Result<(), String> {
 /// Says on stderr which platforms the FMUs lack, and why.
 fn report_skipped(packaged: &app::package::Packaged) {
     for (platform, why) in &packaged.skipped {
-        eprintln!("package: no binaries/{} in the FMUs: {why}", platform.name);
+        eprintln!(
+            "package: no {} library in the FMUs (binaries/{} of FMI 2.0, binaries/{} of FMI 3.0): {why}",
+            platform.target(),
+            platform.name,
+            platform.fmi3_name
+        );
     }
 }
 

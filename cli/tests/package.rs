@@ -57,8 +57,24 @@ fn entry(path: &Path, name: &str) -> Vec<u8> {
     out.stdout
 }
 
+/// Slice `index` of a universal Mach-O binary, read from its big-endian `fat_arch` table
+/// (`<mach-o/fat.h>`: magic, count, then cputype, cpusubtype, offset, size, align per slice).
+fn fat_slice(fat: &[u8], index: usize) -> &[u8] {
+    let word = |at: usize| u32::from_be_bytes(fat[at..at + 4].try_into().unwrap()) as usize;
+    assert_eq!(word(0), 0xcafe_babe, "not a universal binary");
+    assert_eq!(word(4), 2, "not two slices");
+    let arch = 8 + 20 * index;
+    let (offset, size, align) = (word(arch + 8), word(arch + 12), word(arch + 16));
+    assert_eq!(
+        offset % (1 << align),
+        0,
+        "slice {index} is not aligned to 2^{align}"
+    );
+    &fat[offset..offset + size]
+}
+
 #[test]
-fn both_platforms_are_packed_where_both_toolchains_are_present() {
+fn every_platform_is_packed_where_every_toolchain_is_present() {
     let dir = scratch("both");
     let out = Command::new(exe())
         .args(["package", "--out"])
@@ -80,8 +96,8 @@ fn both_platforms_are_packed_where_both_toolchains_are_present() {
             names.contains(&format!("binaries/win64/{id}.dll")),
             "{names:?}"
         );
-        // The FMI 3.0 FMU: the generated description and the same two libraries, under the
-        // FMI 3.0 platform tuples.
+        // The FMI 3.0 FMU: the generated description and the same libraries, under the
+        // FMI 3.0 platform tuples, one per platform.
         let fmi3 = dir.join("fmi3").join(format!("{id}.fmu"));
         assert_eq!(
             entries(&fmi3),
@@ -89,10 +105,33 @@ fn both_platforms_are_packed_where_both_toolchains_are_present() {
                 "modelDescription.xml".to_string(),
                 format!("binaries/x86_64-linux/{id}.so"),
                 format!("binaries/x86_64-windows/{id}.dll"),
+                format!("binaries/aarch64-linux/{id}.so"),
+                format!("binaries/x86_64-darwin/{id}.dylib"),
+                format!("binaries/aarch64-darwin/{id}.dylib"),
                 "documentation/index.html".to_string(),
             ]
         );
+        // FMI 2.0 has one folder for macOS: both libraries in one universal binary.
         let fmu2 = dir.join(format!("{id}.fmu"));
+        assert_eq!(
+            entries(&fmu2),
+            [
+                "modelDescription.xml".to_string(),
+                format!("binaries/linux64/{id}.so"),
+                format!("binaries/win64/{id}.dll"),
+                format!("binaries/aarch64-linux/{id}.so"),
+                format!("binaries/darwin64/{id}.dylib"),
+                "documentation/index.html".to_string(),
+            ]
+        );
+        let universal = entry(&fmu2, &format!("binaries/darwin64/{id}.dylib"));
+        for (index, three) in ["x86_64-darwin", "aarch64-darwin"].iter().enumerate() {
+            let thin = entry(&fmi3, &format!("binaries/{three}/{id}.dylib"));
+            assert!(
+                fat_slice(&universal, index) == thin.as_slice(),
+                "slice {index} of darwin64 is not {three}"
+            );
+        }
         for (two, three) in [
             (
                 format!("binaries/linux64/{id}.so"),
@@ -101,6 +140,10 @@ fn both_platforms_are_packed_where_both_toolchains_are_present() {
             (
                 format!("binaries/win64/{id}.dll"),
                 format!("binaries/x86_64-windows/{id}.dll"),
+            ),
+            (
+                format!("binaries/aarch64-linux/{id}.so"),
+                format!("binaries/aarch64-linux/{id}.so"),
             ),
         ] {
             assert!(
@@ -131,7 +174,7 @@ fn both_platforms_are_packed_where_both_toolchains_are_present() {
 }
 
 #[test]
-fn without_the_windows_linker_win64_is_left_out_and_the_packager_says_why() {
+fn without_the_cross_linkers_only_linux64_is_packed_and_the_packager_says_why() {
     // A PATH with the Rust toolchain and nothing else: no x86_64-w64-mingw32-gcc. The linux64
     // library is up to date (cargo built it for this test), so its build needs no linker.
     let sysroot = Command::new("rustc")
@@ -152,30 +195,39 @@ fn without_the_windows_linker_win64_is_left_out_and_the_packager_says_why() {
     assert!(out.status.success(), "{stderr}");
     assert!(
         stderr.contains(
-            "no binaries/win64 in the FMUs: its linker x86_64-w64-mingw32-gcc is not installed"
+            "no x86_64-pc-windows-gnu library in the FMUs (binaries/win64 of FMI 2.0, binaries/x86_64-windows of FMI 3.0): its linker x86_64-w64-mingw32-gcc is not installed"
         ),
         "{stderr}"
     );
+    // Nor any other cross linker: each platform is named with why it was left out.
+    for (target, linker) in [
+        ("aarch64-unknown-linux-gnu", "aarch64-linux-gnu-gcc"),
+        ("x86_64-apple-darwin", "ld64.lld"),
+        ("aarch64-apple-darwin", "ld64.lld"),
+    ] {
+        let said = format!("no {target} library in the FMUs");
+        let line = stderr.lines().find(|l| l.contains(&said));
+        assert!(
+            line.is_some_and(|l| l.contains(&format!("its linker {linker} is not installed"))),
+            "{stderr}"
+        );
+    }
     for id in ["FootShank", "MusculotendonUnit"] {
-        let names = entries(&dir.join(format!("{id}.fmu")));
-        assert!(
-            names.contains(&format!("binaries/linux64/{id}.so")),
-            "{names:?}"
+        assert_eq!(
+            entries(&dir.join(format!("{id}.fmu"))),
+            [
+                "modelDescription.xml".to_string(),
+                format!("binaries/linux64/{id}.so"),
+                "documentation/index.html".to_string(),
+            ]
         );
-        assert!(
-            !names.iter().any(|n| n.starts_with("binaries/win64")),
-            "{names:?}"
-        );
-        let names = entries(&dir.join("fmi3").join(format!("{id}.fmu")));
-        assert!(
-            names.contains(&format!("binaries/x86_64-linux/{id}.so")),
-            "{names:?}"
-        );
-        assert!(
-            !names
-                .iter()
-                .any(|n| n.starts_with("binaries/x86_64-windows")),
-            "{names:?}"
+        assert_eq!(
+            entries(&dir.join("fmi3").join(format!("{id}.fmu"))),
+            [
+                "modelDescription.xml".to_string(),
+                format!("binaries/x86_64-linux/{id}.so"),
+                "documentation/index.html".to_string(),
+            ]
         );
     }
 }
