@@ -105,9 +105,18 @@ def test_the_archive_holds_the_fmi2_libraries_under_the_fmi3_platform_tuples(pai
         names = z3.namelist()
         assert names == ["modelDescription.xml", f"binaries/x86_64-linux/{identifier}.so",
                          f"binaries/x86_64-windows/{identifier}.dll",
+                         f"binaries/aarch64-linux/{identifier}.so",
+                         f"binaries/x86_64-darwin/{identifier}.dylib",
+                         f"binaries/aarch64-darwin/{identifier}.dylib",
                          "documentation/index.html"]
         assert z3.read(names[1]) == z2.read(f"binaries/linux64/{identifier}.so")
         assert z3.read(names[2]) == z2.read(f"binaries/win64/{identifier}.dll")
+        assert z3.read(names[3]) == z2.read(f"binaries/aarch64-linux/{identifier}.so")
+        # FMI 2.0's darwin64 holds both macOS libraries as one universal binary
+        # (tests/python/test_macos.py reads its slices).
+        darwin64 = z2.read(f"binaries/darwin64/{identifier}.dylib")
+        for thin in (z3.read(names[4]), z3.read(names[5])):
+            assert thin in darwin64
         documentation = z3.read("documentation/index.html").decode()
     for name in INPUT_DERIVATIVES[identifier]:
         assert f"<code>{name}</code>" in documentation
