@@ -36,6 +36,8 @@ ELSEWHERE = {
     "bash scripts/test.sh": ("scripts/test.sh", "python3 scripts/doc_commands.py"),
     ".venv/bin/python -m pytest tests/python/test_dropjump_fmpy.py -q": PYTEST,
     ".venv/bin/python -m pytest tests/python/test_win64.py -q": PYTEST,
+    ".venv/bin/python -m pytest tests/python/test_aarch64_linux.py -q": PYTEST,
+    ".venv/bin/python -m pytest tests/python/test_macos.py -q": PYTEST,
     "cargo run --release -q --example fuzz_calls -- --seconds 60":
         ("scripts/test.sh", 'cargo run --release -q --example fuzz_calls -- --seconds "${FUZZ_SECONDS:-60}"'),
     "bash scripts/memcheck.sh 10000 1000000":
