@@ -27,7 +27,7 @@ command -v aarch64-linux-gnu-gcc >/dev/null || bare+=(gcc-aarch64-linux-gnu)
 [ -f /usr/aarch64-linux-gnu/lib/libc.so ] || bare+=(libc6-dev-arm64-cross)
 command -v qemu-aarch64 >/dev/null || bare+=(qemu-user)
 # macOS: Debian installs ld64.lld with LLVM's major version (ld64.lld-14).
-compgen -c ld64.lld | grep -q . || bare+=(lld)
+[ -n "$(compgen -c ld64.lld)" ] || bare+=(lld)
 command -v llvm-objdump >/dev/null || bare+=(llvm)
 if [ $((${#need[@]} + ${#bare[@]})) -gt 0 ]; then
   SUDO=""; [ "$(id -u)" = 0 ] || SUDO=sudo
