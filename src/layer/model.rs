@@ -36,9 +36,10 @@ pub trait Model: Clone + Send + 'static {
     /// A model at the start values of its model description.
     fn new() -> Self;
     fn get_real(&mut self, vr: u32) -> f64;
-    /// Refuses a value with a message that names it, also (after initialization, where
-    /// outputs are readable at once) one that would make an output non-finite; the model is
-    /// unchanged on refusal, so the layer sets a single value in place.
+    /// Refuses a value with a message that names it; the model is unchanged on refusal, so
+    /// the layer sets a single value in place. A model may leave what the value gives to be
+    /// solved by the next read or step (the muscle does); the layer refuses a read of a
+    /// non-finite Real, and `do_step` discards a step from a non-finite start.
     fn set_real(&mut self, vr: u32, value: f64) -> Result<(), String>;
     fn get_integer(&mut self, _vr: u32) -> i32 {
         0
