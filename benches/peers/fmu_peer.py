@@ -39,6 +39,18 @@ def rust(task, h, tol, repeat, floor=False):
     return json.loads(done.stdout), np.loadtxt(trace, delimiter=",", skiprows=1)[:, 1]
 
 
+def timed_row(row, task, h, tol, reference, floor=False):
+    """`row` with the Rust runner's timing and error on `task`, or its failure."""
+    try:
+        timing, force = rust(task, h, tol, repeat=9 if task.duration < 1 else 5, floor=floor)
+        row.update(steps=timing["steps"], wall_median_s=timing["median_s"],
+                   wall_min_s=timing["min_s"], repeats=timing["repeats"],
+                   error=tasks.relative_error(force, reference))
+    except Exception as e:
+        row["failure"] = f"{type(e).__name__}: {e}"
+    return row
+
+
 def fmpy_runner(task, h, tol):
     from fmpy import extract, read_model_description
     from fmpy.fmi2 import FMU2Slave
@@ -93,28 +105,12 @@ def main():
             row["failure"] = f"{type(e).__name__}: {e}"
         out.append(row)
         for h, tol in RUST_RUNS:
-            row = {"contender": "MusculotendonUnit, Rust via C ABI", "task": name,
-                   "method": "fmi2DoStep", "setting": f"h = {h:g} s, tol {tol:g}"}
-            try:
-                timing, force = rust(task, h, tol, repeat=9 if task.duration < 1 else 5)
-                row.update(steps=timing["steps"], wall_median_s=timing["median_s"],
-                           wall_min_s=timing["min_s"], repeats=timing["repeats"],
-                           error=tasks.relative_error(force, reference))
-            except Exception as e:
-                row["failure"] = f"{type(e).__name__}: {e}"
-            out.append(row)
+            out.append(timed_row({"contender": "MusculotendonUnit, Rust via C ABI", "task": name,
+                                  "method": "fmi2DoStep", "setting": f"h = {h:g} s, tol {tol:g}"},
+                                 task, h, tol, reference))
         # The bare floor: the same equations, one explicit Euler step each, no FMI.
-        row = {"contender": FLOOR, "task": name, "method": "explicit Euler",
-               "setting": "h = 0.0001 s"}
-        try:
-            timing, force = rust(task, 1e-4, 1e-8, repeat=9 if task.duration < 1 else 5,
-                                 floor=True)
-            row.update(steps=timing["steps"], wall_median_s=timing["median_s"],
-                       wall_min_s=timing["min_s"], repeats=timing["repeats"],
-                       error=tasks.relative_error(force, reference))
-        except Exception as e:
-            row["failure"] = f"{type(e).__name__}: {e}"
-        out.append(row)
+        out.append(timed_row({"contender": FLOOR, "task": name, "method": "explicit Euler",
+                              "setting": "h = 0.0001 s"}, task, 1e-4, 1e-8, reference, floor=True))
         for h, tol in FMPY_RUNS:
             row = {"contender": "MusculotendonUnit, fmpy 0.3.32", "task": name,
                    "method": "fmi2DoStep", "setting": f"h = {h:g} s, tol {tol:g}"}

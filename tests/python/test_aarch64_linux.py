@@ -27,7 +27,7 @@ import fmpy
 import numpy as np
 import pytest
 
-from conftest import FMU_PATH, FMU3_PATH, FOOT_SHANK_PATH, FOOT_SHANK3_PATH, REPO, SSP_PATH
+from conftest import FMU_PATH, FMU3_PATH, FOOT_SHANK_PATH, FOOT_SHANK3_PATH, REPO, SSP_PATH, packaged_fmus
 from test_win64 import (ANGLES, MASTER_SOURCE, STANDARD_FUNCTIONS, TOLERANCE_DEG,
                         master_arguments, need_tool, parse)
 
@@ -45,21 +45,6 @@ SYSTEM_LIBRARIES = {"libc.so.6", "libm.so.6", "libgcc_s.so.1", "libpthread.so.0"
                     "ld-linux-aarch64.so.1"}
 
 
-def fmu_archives(tmp_path):
-    """{label: path} of the four FMUs in fmus/ and fmus/fmi3/, and both inside the SSP."""
-    archives = {"fmus/MusculotendonUnit.fmu": FMU_PATH, "fmus/FootShank.fmu": FOOT_SHANK_PATH,
-                "fmus/fmi3/MusculotendonUnit.fmu": FMU3_PATH,
-                "fmus/fmi3/FootShank.fmu": FOOT_SHANK3_PATH}
-    with zipfile.ZipFile(SSP_PATH) as ssp:
-        for name in ssp.namelist():
-            if name.endswith(".fmu"):
-                target = tmp_path / "ssp" / name
-                target.parent.mkdir(parents=True, exist_ok=True)
-                target.write_bytes(ssp.read(name))
-                archives[f"DropJump.ssp:{name}"] = target
-    return archives
-
-
 def packed(path, platform):
     """The bytes of binaries/<platform>/<modelIdentifier>.so in the FMU at path."""
     identifier = Path(path).stem
@@ -70,9 +55,9 @@ def packed(path, platform):
 def test_every_fmu_carries_the_current_aarch64_linux_build(tmp_path):
     for path in (FMU_PATH, FOOT_SHANK_PATH, FMU3_PATH, FOOT_SHANK3_PATH, SSP_PATH):
         assert path.is_file(), f"{path}: run `cargo run --release -- package`"
-    archives = fmu_archives(tmp_path)
+    archives = packaged_fmus(tmp_path)
     assert len(archives) == 6
-    for label, path in archives.items():
+    for label, (path, _) in archives.items():
         with zipfile.ZipFile(path) as z:
             folders = {n.split("/")[1] for n in z.namelist() if n.startswith("binaries/")}
         assert "aarch64-linux" in folders, f"{label} carries {sorted(folders)}"

@@ -27,7 +27,7 @@ from pathlib import Path
 
 import pytest
 
-from conftest import FMU_PATH, FMU3_PATH, FOOT_SHANK_PATH, FOOT_SHANK3_PATH, REPO, SSP_PATH
+from conftest import FMU_PATH, FMU3_PATH, FOOT_SHANK_PATH, FOOT_SHANK3_PATH, REPO, SSP_PATH, packaged_fmus
 from test_aarch64_linux import dynamic_exports
 from test_win64 import STANDARD_FUNCTIONS, need_tool
 
@@ -224,21 +224,6 @@ def builds():
     return {platform: MachO(path.read_bytes()) for platform, path in BUILDS.items()}
 
 
-def fmu_archives(tmp_path):
-    """{label: (path, FMI major version)} of the four FMUs and both inside the SSP."""
-    archives = {"fmus/MusculotendonUnit.fmu": (FMU_PATH, 2), "fmus/FootShank.fmu": (FOOT_SHANK_PATH, 2),
-                "fmus/fmi3/MusculotendonUnit.fmu": (FMU3_PATH, 3),
-                "fmus/fmi3/FootShank.fmu": (FOOT_SHANK3_PATH, 3)}
-    with zipfile.ZipFile(SSP_PATH) as ssp:
-        for name in ssp.namelist():
-            if name.endswith(".fmu"):
-                target = tmp_path / "ssp" / name
-                target.parent.mkdir(parents=True, exist_ok=True)
-                target.write_bytes(ssp.read(name))
-                archives[f"DropJump.ssp:{name}"] = (target, 2)
-    return archives
-
-
 # Each FMU's binaries/ folders: one per platform (FMI 3.0), darwin64 for both Macs (FMI 2.0).
 FOLDERS = {2: {"linux64", "win64", "aarch64-linux", "darwin64"},
            3: {"x86_64-linux", "x86_64-windows", "aarch64-linux", "x86_64-darwin",
@@ -246,7 +231,7 @@ FOLDERS = {2: {"linux64", "win64", "aarch64-linux", "darwin64"},
 
 
 def test_every_fmu_carries_every_platform_and_the_current_macos_builds(tmp_path, builds):
-    archives = fmu_archives(tmp_path)
+    archives = packaged_fmus(tmp_path)
     assert len(archives) == 6
     current = {platform: path.read_bytes() for platform, path in BUILDS.items()}
     for label, (path, fmi) in archives.items():

@@ -26,7 +26,7 @@ import fmpy
 import numpy as np
 import pytest
 
-from conftest import FMU_PATH, FOOT_SHANK_PATH, REPO, SSP_PATH
+from conftest import FMU_PATH, FOOT_SHANK_PATH, REPO, SSP_PATH, packaged_fmus
 
 MINGW_GCC = "x86_64-w64-mingw32-gcc"
 MINGW_OBJDUMP = "x86_64-w64-mingw32-objdump"
@@ -108,19 +108,6 @@ def wine():
     pytest.fail("wine64 is not installed: run `bash scripts/setup.sh`", pytrace=False)
 
 
-def fmu_archives(tmp_path):
-    """{label: path} of both FMUs in fmus/ and both inside the SSP."""
-    archives = {"fmus/MusculotendonUnit.fmu": FMU_PATH, "fmus/FootShank.fmu": FOOT_SHANK_PATH}
-    with zipfile.ZipFile(SSP_PATH) as ssp:
-        for name in ssp.namelist():
-            if name.endswith(".fmu"):
-                target = tmp_path / "ssp" / name
-                target.parent.mkdir(parents=True, exist_ok=True)
-                target.write_bytes(ssp.read(name))
-                archives[f"DropJump.ssp:{name}"] = target
-    return archives
-
-
 def binaries(path):
     """{platform: bytes} of binaries/<platform>/<modelIdentifier>.<ext> in the FMU at path."""
     identifier = fmpy.read_model_description(str(path)).coSimulation.modelIdentifier
@@ -136,7 +123,7 @@ def binaries(path):
 def test_every_fmu_carries_the_current_linux64_and_win64_builds(tmp_path):
     for path in (FMU_PATH, FOOT_SHANK_PATH, SSP_PATH):
         assert path.is_file(), f"{path}: run `cargo run --release -- package`"
-    archives = fmu_archives(tmp_path)
+    archives = {label: path for label, (path, fmi) in packaged_fmus(tmp_path).items() if fmi == 2}
     assert len(archives) == 4
     for label, path in archives.items():
         found = binaries(path)
