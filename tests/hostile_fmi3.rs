@@ -1545,7 +1545,7 @@ fn set_bad_states(w: Which, what: &str) {
     let i = (0..nx(w)).find(|&i| state_name(w, i) == name).unwrap();
     let mut bad = kept.clone();
     bad[i] = x;
-    assert_refused(&mut f, &["fmi3SetContinuousStates", name], |f| {
+    let set_and_keep = |f: &mut Fmu3| {
         let s = f.set_states(&bad);
         let (g, now) = f.states();
         assert_eq!(g, OK);
@@ -1556,7 +1556,25 @@ fn set_bad_states(w: Which, what: &str) {
             "the state was not kept: {kept:?} became {now:?}"
         );
         s
-    });
+    };
+    let words = ["fmi3SetContinuousStates", name];
+    if !x.is_finite() {
+        assert_refused(&mut f, &words, set_and_keep);
+        return;
+    }
+    // Finite but outside the model's domain: fmi3Discard, nothing changed, and the
+    // integration goes on from the kept state.
+    let before = f.observe();
+    let s = set_and_keep(&mut f);
+    assert_eq!(s, DISCARD, "status {s}, log {:?}", f.log());
+    f.assert_logged_with(DISCARD, &words);
+    assert!(
+        before == f.observe(),
+        "the discarded call changed the instance"
+    );
+    assert_eq!(f.set_states(&kept), OK, "{:?}", f.log());
+    f.me_steps(3, 1e-3);
+    f.assert_usable_after_reset();
 }
 
 /// An FMU state of an initialized instance of one interface set into an instance of the other.

@@ -582,7 +582,7 @@ fn set_bad_states(w: Which, what: &str) {
     let i = (0..nx(w)).find(|&i| state_name(w, i) == name).unwrap();
     let mut bad = kept.clone();
     bad[i] = x;
-    assert_refused(&mut f, true, &["fmi2SetContinuousStates", name], |f| {
+    let set_and_keep = |f: &mut Fmu| {
         let s = f.set_states(&bad);
         let (g, now) = f.states();
         assert_eq!(g, OK);
@@ -593,7 +593,26 @@ fn set_bad_states(w: Which, what: &str) {
             "the state was not kept: {kept:?} became {now:?}"
         );
         s
-    });
+    };
+    let words = ["fmi2SetContinuousStates", name];
+    if !x.is_finite() {
+        // A master's mistake: refused.
+        assert_refused(&mut f, true, &words, set_and_keep);
+        return;
+    }
+    // Finite but outside the model's domain, as an integrator's trial may be: fmi2Discard
+    // (FMI 2.0 §2.1.3), nothing changed, and the integration goes on from the kept state.
+    let before = f.observe();
+    let s = set_and_keep(&mut f);
+    assert_eq!(s, DISCARD, "status {s}, log {:?}", f.log());
+    f.assert_logged_with(DISCARD, &words);
+    assert!(
+        before == f.observe(),
+        "the discarded call changed the instance"
+    );
+    assert_eq!(f.set_states(&kept), OK, "{:?}", f.log());
+    f.me_steps(3, 1e-3);
+    f.assert_me_usable_after_reset();
 }
 
 fn event_indicators_match(w: Which) {

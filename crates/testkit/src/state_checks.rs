@@ -57,11 +57,16 @@ pub trait CoSimFmu: Sized {
 
     /// Asserts an Error message containing every word was logged since the last clear.
     fn assert_logged(&self, words: &[&str]) {
+        self.assert_logged_with(ERROR, words);
+    }
+
+    /// Asserts a message of `status` containing every word was logged since the last clear.
+    fn assert_logged_with(&self, status: i32, words: &[&str]) {
         let log = self.log();
         assert!(
             log.iter()
-                .any(|(s, _, m)| *s == ERROR && words.iter().all(|w| m.contains(w))),
-            "no Error message naming {words:?} in the log {log:?}"
+                .any(|(s, _, m)| *s == status && words.iter().all(|w| m.contains(w))),
+            "no message of status {status} naming {words:?} in the log {log:?}"
         );
     }
 }

@@ -15,11 +15,14 @@ impl<M: Model> Instance<M> {
         self.answer(|this| {
             this.allow(call)?;
             this.check_count(call, out.len(), expected)?;
-            read(&mut this.model, out).map_err(|why| this.report(Status::Error, call, &why))?;
+            // Outside the model's domain a function has no value to give: fmi2Discard, so
+            // that a variable-step integrator retries with a shorter step (FMI 2.0 §2.1.3).
+            read(&mut this.model, out).map_err(|why| this.report(Status::Discard, call, &why))?;
             match out.iter().position(|x| !x.is_finite()) {
-                Some(i) => Err(this.refuse_with(
+                Some(i) => Err(this.report(
+                    Status::Discard,
                     call,
-                    format_args!(
+                    &format!(
                         "entry {i} is {}: the state has left the model's domain",
                         out[i]
                     ),
@@ -73,9 +76,15 @@ impl<M: Model> ModelExchange for Instance<M> {
                     format_args!("{name} = {} is not finite; the state is kept", x[i]),
                 ));
             }
-            this.model
-                .set_continuous_states(x)
-                .map_err(|why| this.report(Status::Error, C, &format!("{why}; the state is kept")))
+            // A finite state the model has no configuration for is outside its domain: a
+            // variable-step integrator's trial overshot, and retries with a shorter step.
+            this.model.set_continuous_states(x).map_err(|why| {
+                this.report(
+                    Status::Discard,
+                    C,
+                    &format!("{why}; the state is kept (outside the model's domain: retry with a shorter step)"),
+                )
+            })
         })
     }
 

@@ -42,18 +42,32 @@ impl<M: Model> Instance<M> {
         values: &[T],
         mut apply: impl FnMut(&mut M, u32, T) -> Result<(), String>,
     ) -> Result<(), Status> {
+        let refused = self.model_refusal(call);
         if let ([r], [x]) = (vr, values) {
-            return apply(&mut self.model, *r, *x)
-                .map_err(|why| self.report(Status::Error, call, &why));
+            return apply(&mut self.model, *r, *x).map_err(|why| self.report(refused, call, &why));
         }
         let mut candidate = self.model.clone();
         for (&r, &x) in vr.iter().zip(values) {
             if let Err(why) = apply(&mut candidate, r, x) {
-                return Err(self.report(Status::Error, call, &why));
+                return Err(self.report(refused, call, &why));
             }
         }
         self.model = candidate;
         Ok(())
+    }
+
+    /// The status of a value the model refuses. In model exchange after initialization a
+    /// master sets inputs and states that its integrator tries: a finite one outside the
+    /// model's domain is fmi2Discard, so that the integrator retries with a shorter step (FMI
+    /// 2.0 §2.1.3); non-finite values never reach the model there (`set_real`).
+    #[inline]
+    fn model_refusal(&self, call: Call) -> Status {
+        let integrating = matches!(self.phase, Phase::EventMode | Phase::ContinuousTimeMode);
+        if call == Call::SetReal && self.interface == Interface::ModelExchange && integrating {
+            Status::Discard
+        } else {
+            Status::Error
+        }
     }
 
     fn get_values<T>(
@@ -79,6 +93,23 @@ impl<M: Model> Instance<M> {
                 *slot = read(&mut this.model, v, time);
             }
             Ok(())
+        })
+    }
+
+    /// A non-finite value set in model exchange: a master's mistake, not an integrator's trial.
+    #[cold]
+    #[inline(never)]
+    fn refuse_non_finite_input(&mut self, vr: &[u32], values: &[f64], i: usize) -> Status {
+        const C: Call = Call::SetReal;
+        self.answer(|this| {
+            this.allow(C)?;
+            this.check_lengths(C, vr.len(), values.len())?;
+            let v = this.lookup(C, vr[i], Kind::Real)?;
+            let name = v.name;
+            Err(this.refuse_with(
+                C,
+                format_args!("{name} = {} is not finite; nothing is set", values[i]),
+            ))
         })
     }
 
@@ -233,6 +264,11 @@ impl<M: Model> Values for Instance<M> {
             && vr.iter().any(|r| M::info().states.contains(r))
         {
             return self.set_reals_with_states(vr, values);
+        }
+        if self.model_refusal(Call::SetReal) == Status::Discard {
+            if let Some(i) = values.iter().position(|x| !x.is_finite()) {
+                return self.refuse_non_finite_input(vr, values, i);
+            }
         }
         self.set_values(Call::SetReal, Kind::Real, vr, values, |m, r, x| {
             m.set_real(r, x)
