@@ -149,6 +149,16 @@ fn assert_readable(message: &str) {
     }
 }
 
+/// How a length past the longest is answered: fmi2Error, but in model exchange once
+/// initialized fmi2Discard (a finite input outside the model's domain, as an integrator's
+/// trial may give: FMI 2.0 §2.1.3), the instance unchanged either way.
+fn refusal(iface: Iface, phase: &str) -> i32 {
+    match (iface, phase) {
+        (Iface::Me, "event" | "continuous") => DISCARD,
+        _ => ERROR,
+    }
+}
+
 fn each_mode(mut check: impl FnMut(Standard, Iface, &str)) {
     for standard in [Standard::Fmi2, Standard::Fmi3] {
         for iface in [Iface::Cs, Iface::Me] {
@@ -164,12 +174,13 @@ fn a_length_in_millimetres_for_metres_is_refused_in_every_mode_and_changes_nothi
     each_mode(|standard, iface, phase| {
         let m = reach(standard, iface, phase);
         let before = m.observe();
+        let refused = refusal(iface, phase);
         assert_eq!(
             m.set_length(MM_FOR_M),
-            ERROR,
+            refused,
             "{standard:?} {iface:?} {phase}"
         );
-        let said = m.message(ERROR);
+        let said = m.message(refused);
         for words in [
             "l_MT = 302.8 m is longer than the longest physical length 0.4020 m",
             "l_T0 · 1.10 + l_Mopt · 2.0",
@@ -209,7 +220,10 @@ fn a_length_just_inside_the_longest_is_accepted_in_every_mode() {
             m.log()
         );
         let m = reach(standard, iface, phase);
-        assert_eq!(m.set_length(LONGEST * (1.0 + 1e-9)), ERROR);
+        assert_eq!(
+            m.set_length(LONGEST * (1.0 + 1e-9)),
+            refusal(iface, phase)
+        );
     });
 }
 
