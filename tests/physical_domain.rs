@@ -220,10 +220,7 @@ fn a_length_just_inside_the_longest_is_accepted_in_every_mode() {
             m.log()
         );
         let m = reach(standard, iface, phase);
-        assert_eq!(
-            m.set_length(LONGEST * (1.0 + 1e-9)),
-            refusal(iface, phase)
-        );
+        assert_eq!(m.set_length(LONGEST * (1.0 + 1e-9)), refusal(iface, phase));
     });
 }
 

@@ -163,39 +163,24 @@ impl<M: Model> Instance<M> {
         })
     }
 
-    /// fmi3SetFloat64 with input derivatives among the value references: each derivative
-    /// is set where its input may be set, as fmi2SetRealInputDerivatives would set it.
+    /// fmi3SetFloat64 with input derivatives among the value references, or a setter naming
+    /// continuous states in continuous-time mode (FMI 2.0 §3.2.3 condition 5, FMI 3.0 §3.2.1
+    /// allow it), or both in one call, as CasADi's FMU import sets every input and state.
+    /// Each derivative is set where its input may be set, as fmi2SetRealInputDerivatives
+    /// would set it; each state as fmi*SetContinuousStates would, a NaN refused, the other
+    /// states kept; the rest like any input; all or none.
     #[cold]
-    fn set_reals_with_input_derivatives(&mut self, vr: &[u32], values: &[f64]) -> Status {
-        const C: Call = Call::SetReal;
-        self.answer(|this| {
-            this.allow(C)?;
-            this.check_lengths(C, vr.len(), values.len())?;
-            for &r in vr {
-                let target = M::info().derivative_of(r).unwrap_or(r);
-                let v = this.lookup(C, target, Kind::Real)?;
-                this.check_settable(C, v)?;
-            }
-            this.apply_all(C, vr, values, |m, r, x| match M::info().derivative_of(r) {
-                Some(input) => m.set_input_derivative(input, x),
-                None => m.set_real(r, x),
-            })
-        })
-    }
-
-    /// A setter naming continuous states in continuous-time mode (FMI 2.0 §3.2.3 condition 5,
-    /// FMI 3.0 §3.2.1 allow it): each state is set as fmi2SetContinuousStates would set it,
-    /// the others kept; the rest like any input.
-    #[cold]
-    fn set_reals_with_states(&mut self, vr: &[u32], values: &[f64]) -> Status {
+    fn set_reals_with_derivatives_or_states(&mut self, vr: &[u32], values: &[f64]) -> Status {
         const C: Call = Call::SetReal;
         self.answer(|this| {
             this.allow(C)?;
             this.check_lengths(C, vr.len(), values.len())?;
             let info = M::info();
+            let states = this.phase == Phase::ContinuousTimeMode;
             for (&r, &x) in vr.iter().zip(values) {
-                let v = this.lookup(C, r, Kind::Real)?;
-                if !info.states.contains(&r) {
+                let target = info.derivative_of(r).unwrap_or(r);
+                let v = this.lookup(C, target, Kind::Real)?;
+                if !(states && info.states.contains(&r)) {
                     this.check_settable(C, v)?;
                 } else if !x.is_finite() {
                     return Err(this.refuse_with(
@@ -206,12 +191,15 @@ impl<M: Model> Instance<M> {
             }
             let n = info.states.len();
             this.apply_all(C, vr, values, |m, r, x| {
-                match info.states.iter().position(|&s| s == r) {
+                if let Some(input) = info.derivative_of(r) {
+                    return m.set_input_derivative(input, x);
+                }
+                match info.states.iter().position(|&s| s == r).filter(|_| states) {
                     Some(i) => {
-                        let mut states = vec![0.0; n];
-                        m.continuous_states(&mut states);
-                        states[i] = x;
-                        m.set_continuous_states(&states)
+                        let mut all = vec![0.0; n];
+                        m.continuous_states(&mut all);
+                        all[i] = x;
+                        m.set_continuous_states(&all)
                     }
                     None => m.set_real(r, x),
                 }
@@ -257,13 +245,11 @@ impl<M: Model> Values for Instance<M> {
     }
 
     fn set_real(&mut self, vr: &[u32], values: &[f64]) -> Status {
-        if self.names_input_derivative(vr) {
-            return self.set_reals_with_input_derivatives(vr, values);
-        }
-        if self.phase == Phase::ContinuousTimeMode
-            && vr.iter().any(|r| M::info().states.contains(r))
+        if self.names_input_derivative(vr)
+            || (self.phase == Phase::ContinuousTimeMode
+                && vr.iter().any(|r| M::info().states.contains(r)))
         {
-            return self.set_reals_with_states(vr, values);
+            return self.set_reals_with_derivatives_or_states(vr, values);
         }
         if self.model_refusal(Call::SetReal) == Status::Discard {
             if let Some(i) = values.iter().position(|x| !x.is_finite()) {
