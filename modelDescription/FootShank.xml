@@ -81,159 +81,120 @@
   </VendorAnnotations>
 
   <ModelVariables>
-    <!-- 1 -->
     <ScalarVariable name="time" valueReference="0" causality="independent" variability="continuous" description="Simulation time">
       <Real unit="s"/>
     </ScalarVariable>
-    <!-- 2 -->
     <ScalarVariable name="F_MT" valueReference="1" causality="input" variability="continuous" description="Soleus force in each leg (input; its first derivative is used inside a step)">
       <Real unit="N" start="0"/>
     </ScalarVariable>
-    <!-- 3 -->
     <ScalarVariable name="l_MT" valueReference="2" causality="output" variability="continuous" initial="calculated" description="Soleus musculotendon length along the Appendix path">
       <Real unit="m" displayUnit="mm"/>
     </ScalarVariable>
-    <!-- 4 -->
     <ScalarVariable name="v_MT" valueReference="3" causality="output" variability="continuous" initial="calculated" description="d l_MT / dt">
       <Real unit="m/s"/>
     </ScalarVariable>
-    <!-- 5 -->
     <ScalarVariable name="theta1" valueReference="4" causality="output" variability="continuous" initial="calculated" description="Absolute foot angle theta1 (toe-ankle line against the ground)">
       <Real unit="rad" displayUnit="deg"/>
     </ScalarVariable>
-    <!-- 6 -->
     <ScalarVariable name="omega1" valueReference="5" causality="output" variability="continuous" initial="calculated" description="d theta1 / dt">
       <Real unit="rad/s" displayUnit="deg/s" derivative="5"/>
     </ScalarVariable>
-    <!-- 7 -->
     <ScalarVariable name="der(omega1)" valueReference="6" causality="local" variability="continuous" initial="calculated" description="d omega1 / dt from the Lagrangian equation of motion (Eq. 22)">
       <Real unit="rad/s2" derivative="6"/>
     </ScalarVariable>
-    <!-- 8 -->
     <ScalarVariable name="theta2" valueReference="7" causality="output" variability="continuous" initial="calculated" description="Absolute shank angle, acos(-l1/l2 cos theta1) (Eq. 21)">
       <Real unit="rad" displayUnit="deg"/>
     </ScalarVariable>
-    <!-- 9 -->
     <ScalarVariable name="footAngle" valueReference="8" causality="output" variability="continuous" initial="calculated" description="Angle between ground and sole, theta1 - 34 deg (Eq. 19)">
       <Real unit="rad" displayUnit="deg"/>
     </ScalarVariable>
-    <!-- 10 -->
     <ScalarVariable name="ankleAngle" valueReference="9" causality="output" variability="continuous" initial="calculated" description="Angle between shank and sole, zero when perpendicular (Eq. 20)">
       <Real unit="rad" displayUnit="deg"/>
     </ScalarVariable>
-    <!-- 11 -->
     <ScalarVariable name="r_MT" valueReference="10" causality="output" variability="continuous" initial="calculated" description="Soleus moment arm (Eq. 23, Appendix coefficients)">
       <Real unit="m" displayUnit="cm"/>
     </ScalarVariable>
-    <!-- 12 -->
     <ScalarVariable name="GRF" valueReference="11" causality="output" variability="continuous" initial="calculated" description="Vertical ground reaction at the toes, from the accelerations of foot, shank and knee mass at the end of the last step">
       <Real unit="N"/>
     </ScalarVariable>
-    <!-- 13 -->
     <ScalarVariable name="kneeHeight" valueReference="12" causality="output" variability="continuous" initial="calculated" description="Height of the knee above the ground">
       <Real unit="m"/>
     </ScalarVariable>
-    <!-- 14 -->
     <ScalarVariable name="m_foot" valueReference="13" causality="parameter" variability="fixed" initial="exact" description="Mass of both feet (Table 3); must be positive">
       <Real unit="kg" start="2.2" min="0"/>
     </ScalarVariable>
-    <!-- 15 -->
     <ScalarVariable name="lc_foot" valueReference="14" causality="parameter" variability="fixed" initial="exact" description="Toe to foot centre of mass (Table 3)">
       <Real unit="m" start="0.095" min="0"/>
     </ScalarVariable>
-    <!-- 16 -->
     <ScalarVariable name="l_foot" valueReference="15" causality="parameter" variability="fixed" initial="exact" description="Toe to ankle, l1 (Table 3); must be positive">
       <Real unit="m" start="0.175" min="0"/>
     </ScalarVariable>
-    <!-- 17 -->
     <ScalarVariable name="J_foot" valueReference="16" causality="parameter" variability="fixed" initial="exact" description="Moment of inertia of both feet about their centre of mass (Table 3)">
       <Real unit="kg.m2" start="0.008" min="0"/>
     </ScalarVariable>
-    <!-- 18 -->
     <ScalarVariable name="m_shank" valueReference="17" causality="parameter" variability="fixed" initial="exact" description="Mass of both shanks (Table 3); must be positive">
       <Real unit="kg" start="7.5" min="0"/>
     </ScalarVariable>
-    <!-- 19 -->
     <ScalarVariable name="lc_shank" valueReference="18" causality="parameter" variability="fixed" initial="exact" description="Ankle to shank centre of mass (Table 3)">
       <Real unit="m" start="0.274" min="0"/>
     </ScalarVariable>
-    <!-- 20 -->
     <ScalarVariable name="l_shank" valueReference="19" causality="parameter" variability="fixed" initial="exact" description="Ankle to knee, l2 (Table 3); must be positive">
       <Real unit="m" start="0.435" min="0"/>
     </ScalarVariable>
-    <!-- 21 -->
     <ScalarVariable name="J_shank" valueReference="20" causality="parameter" variability="fixed" initial="exact" description="Moment of inertia of both shanks about their centre of mass (Table 3)">
       <Real unit="kg.m2" start="0.065" min="0"/>
     </ScalarVariable>
-    <!-- 22 -->
     <ScalarVariable name="m_thigh" valueReference="21" causality="parameter" variability="fixed" initial="exact" description="Mass of both thighs, a point mass at the knee (Table 3)">
       <Real unit="kg" start="15.15" min="0"/>
     </ScalarVariable>
-    <!-- 23 -->
     <ScalarVariable name="m_HAT" valueReference="22" causality="parameter" variability="fixed" initial="exact" description="Mass of head, arms and trunk, a point mass at the knee (Table 3)">
       <Real unit="kg" start="51.22" min="0"/>
     </ScalarVariable>
-    <!-- 24 -->
     <ScalarVariable name="g" valueReference="23" causality="parameter" variability="fixed" initial="exact" description="Gravitational acceleration">
       <Real unit="m/s2" start="9.81" min="0"/>
     </ScalarVariable>
-    <!-- 25 -->
     <ScalarVariable name="path_shank_fraction" valueReference="24" causality="parameter" variability="fixed" initial="exact" description="Soleus origin on the shank, as a fraction of l2 above the ankle (Appendix LMTL); must be positive">
       <Real unit="1" start="0.65" min="0"/>
     </ScalarVariable>
-    <!-- 26 -->
     <ScalarVariable name="path_angle" valueReference="25" causality="parameter" variability="fixed" initial="exact" description="Heel insertion angle below the toe-ankle line (Appendix CMTA = pi/18)">
       <Real unit="rad" displayUnit="deg" start="0.17453292519943295"/>
     </ScalarVariable>
-    <!-- 27 -->
     <ScalarVariable name="path_foot_factor" valueReference="26" causality="parameter" variability="fixed" initial="exact" description="Heel insertion distance from the toe, as a multiple of l1 (Appendix FMTF); must be positive">
       <Real unit="1" start="1.07" min="0"/>
     </ScalarVariable>
-    <!-- 28 -->
     <ScalarVariable name="theta1_start" valueReference="27" causality="parameter" variability="fixed" initial="exact" description="theta1 at ground contact (Appendix: 54 deg)">
       <Real unit="rad" displayUnit="deg" start="0.9424777960769379"/>
     </ScalarVariable>
-    <!-- 29 -->
     <ScalarVariable name="v_knee_start" valueReference="28" causality="parameter" variability="fixed" initial="exact" description="Downward knee speed at ground contact (Appendix StartV = 0.27 sqrt(9.81))">
       <Real unit="m/s" start="0.8456648272217546" min="0"/>
     </ScalarVariable>
-    <!-- 30 -->
     <ScalarVariable name="torqueModel" valueReference="29" causality="parameter" variability="fixed" initial="exact" description="How the muscle force enters the equation of motion">
       <Enumeration declaredType="TorqueModel" start="1"/>
     </ScalarVariable>
-    <!-- 31 -->
     <ScalarVariable name="n_legs" valueReference="30" causality="parameter" variability="fixed" initial="exact" description="Number of legs, each with one soleus carrying F_MT">
       <Integer start="2" min="1"/>
     </ScalarVariable>
-    <!-- 32 -->
     <ScalarVariable name="tolerance" valueReference="31" causality="parameter" variability="fixed" initial="exact" description="Relative and absolute error tolerance of the integration inside each step, in (0, 1)">
       <Real unit="1" start="1e-8" min="0" max="1"/>
     </ScalarVariable>
-    <!-- 33 -->
     <ScalarVariable name="E_kin" valueReference="32" causality="output" variability="continuous" initial="calculated" description="Kinetic energy of feet, shanks and the thigh-HAT point mass at the knee (Table 3 masses, both legs): 1/2 M(theta1) omega1^2 of the Lagrangian (Eq. 22)">
       <Real unit="J"/>
     </ScalarVariable>
-    <!-- 34 -->
     <ScalarVariable name="E_pot" valueReference="33" causality="output" variability="continuous" initial="calculated" description="Gravitational potential energy of the same masses above the ground (the toe's height), with g">
       <Real unit="J"/>
     </ScalarVariable>
-    <!-- 35 -->
     <ScalarVariable name="contactEvents" valueReference="34" causality="parameter" variability="fixed" initial="exact" description="true: the contact phase ends at lift-off (GRF reaching 0: liftOff; the simulation ends there) and heel contact (footAngle reaching 0) is refused with Discard, both located inside the step (co-simulation) or as state events (model exchange); false (default, the thesis): neither is checked">
       <Boolean start="false"/>
     </ScalarVariable>
-    <!-- 36 -->
     <ScalarVariable name="liftOff" valueReference="35" causality="output" variability="discrete" initial="calculated" description="true once GRF has reached 0 (contactEvents only): the toes leave the ground, the contact phase is over and the outputs hold the take-off state">
       <Boolean/>
     </ScalarVariable>
-    <!-- 37 -->
     <ScalarVariable name="v_takeoff" valueReference="36" causality="output" variability="discrete" initial="calculated" description="Vertical velocity of the knee point mass at lift-off, upward positive (0 before lift-off)">
       <Real unit="m/s"/>
     </ScalarVariable>
-    <!-- 38 -->
     <ScalarVariable name="v_takeoff_com" valueReference="37" causality="output" variability="discrete" initial="calculated" description="Vertical velocity of the centre of mass of all segments at lift-off, upward positive (0 before lift-off)">
       <Real unit="m/s"/>
     </ScalarVariable>
-    <!-- 39 -->
     <ScalarVariable name="rebound_height" valueReference="38" causality="output" variability="discrete" initial="calculated" description="Rise of the centre of mass after lift-off, max(v_takeoff_com, 0)^2 / (2 g): exact, since in flight only gravity acts vertically (0 before lift-off)">
       <Real unit="m" displayUnit="cm"/>
     </ScalarVariable>

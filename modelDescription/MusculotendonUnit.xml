@@ -67,151 +67,114 @@
   </VendorAnnotations>
 
   <ModelVariables>
-    <!-- 1 -->
     <ScalarVariable name="time" valueReference="0" causality="independent" variability="continuous" description="Simulation time">
       <Real unit="s"/>
     </ScalarVariable>
-    <!-- 2 -->
     <ScalarVariable name="l_MT" valueReference="1" causality="input" variability="continuous" description="Musculotendon length l_MT in metres (input; its first derivative is used inside a step). The documented limit a set and a step check, which min/max cannot state as it depends on parameters: 0 &lt; l_MT &lt;= l_T0 * 1.10 + l_Mopt * 2.0 (0.402 m at the start values), a generous bound rather than a measurement: the tendon at 10 % strain, the order of the strains at which human tendons fail, with the fibre along it at twice its optimal length, past the force-length curve; a step whose extrapolated length leaves it is discarded. Its rate |dl_MT/dt| (fmi2SetRealInputDerivatives; FMI 3.0: der(l_MT)) must be at most 10 m/s, several times the fastest musculotendon velocities measured in human movement (a few m/s)">
       <Real unit="m" displayUnit="mm" start="0.3028"/>
     </ScalarVariable>
-    <!-- 3 -->
     <ScalarVariable name="activation" valueReference="2" causality="input" variability="continuous" description="Normalised muscle activation alpha, in [0, 1] (Eq. 11; the thesis holds it at 1). The CE uses max(activation, 0.01); with activationDynamics the input excitation is used instead">
       <Real unit="1" start="1" min="0" max="1"/>
     </ScalarVariable>
-    <!-- 4 -->
     <ScalarVariable name="F_MT" valueReference="3" causality="output" variability="continuous" initial="calculated" description="Musculotendon force phi_T * F_iso">
       <Real unit="N" min="0"/>
     </ScalarVariable>
-    <!-- 5 -->
     <ScalarVariable name="lambda_MT" valueReference="4" causality="output" variability="continuous" initial="calculated" description="Normalised MT length l_MT / l_Mopt">
       <Real unit="1"/>
     </ScalarVariable>
-    <!-- 6 -->
     <ScalarVariable name="lambda_M" valueReference="5" causality="output" variability="continuous" initial="calculated" description="Normalised muscle length lambda_SE + lambda_CE (Eq. 2)">
       <Real unit="1"/>
     </ScalarVariable>
-    <!-- 7 -->
     <ScalarVariable name="lambda_CE" valueReference="6" causality="output" variability="continuous" initial="calculated" description="Normalised contractile element length (the state)">
       <Real unit="1"/>
     </ScalarVariable>
-    <!-- 8 -->
     <ScalarVariable name="der(lambda_CE)" valueReference="7" causality="local" variability="continuous" initial="calculated" description="d lambda_CE / dt = v_max * v_CE (Eq. 17)">
       <Real unit="1/s" derivative="7"/>
     </ScalarVariable>
-    <!-- 9 -->
     <ScalarVariable name="lambda_SE" valueReference="8" causality="output" variability="continuous" initial="calculated" description="Normalised series elastic element length">
       <Real unit="1"/>
     </ScalarVariable>
-    <!-- 10 -->
     <ScalarVariable name="lambda_T" valueReference="9" causality="output" variability="continuous" initial="calculated" description="Normalised tendon length">
       <Real unit="1"/>
     </ScalarVariable>
-    <!-- 11 -->
     <ScalarVariable name="phi_T" valueReference="10" causality="output" variability="continuous" initial="calculated" description="Normalised tendon force (Eq. 16)">
       <Real unit="1"/>
     </ScalarVariable>
-    <!-- 12 -->
     <ScalarVariable name="phi_SE" valueReference="11" causality="output" variability="continuous" initial="calculated" description="Normalised series elastic force (Eq. 9)">
       <Real unit="1"/>
     </ScalarVariable>
-    <!-- 13 -->
     <ScalarVariable name="phi_PE" valueReference="12" causality="output" variability="continuous" initial="calculated" description="Normalised parallel elastic force (Eq. 6)">
       <Real unit="1"/>
     </ScalarVariable>
-    <!-- 14 -->
     <ScalarVariable name="phi_CE" valueReference="13" causality="output" variability="continuous" initial="calculated" description="Normalised contractile force alpha * phi_CEL * phi_CEV (Eq. 11)">
       <Real unit="1"/>
     </ScalarVariable>
-    <!-- 15 -->
     <ScalarVariable name="v_CE" valueReference="14" causality="output" variability="continuous" initial="calculated" description="Dimensionless contractile element velocity of Eq. 14, in [-2, 2.5]">
       <Real unit="1"/>
     </ScalarVariable>
-    <!-- 16 -->
     <ScalarVariable name="epsilon_T" valueReference="15" causality="output" variability="continuous" initial="calculated" description="Tendon strain (Eq. 15)">
       <Real unit="1" displayUnit="%"/>
     </ScalarVariable>
-    <!-- 17 -->
     <ScalarVariable name="l_CE" valueReference="16" causality="output" variability="continuous" initial="calculated" description="Contractile element length lambda_CE * l_Mopt">
       <Real unit="m" displayUnit="mm"/>
     </ScalarVariable>
-    <!-- 18 -->
     <ScalarVariable name="E_T" valueReference="17" causality="output" variability="continuous" initial="calculated" description="Strain energy stored in the tendon (integral of the tendon curve)">
       <Real unit="J"/>
     </ScalarVariable>
-    <!-- 19 -->
     <ScalarVariable name="E_SE" valueReference="18" causality="output" variability="continuous" initial="calculated" description="Strain energy stored in the series elastic element, from its slack length">
       <Real unit="J"/>
     </ScalarVariable>
-    <!-- 20 -->
     <ScalarVariable name="E_PE" valueReference="19" causality="output" variability="continuous" initial="calculated" description="Strain energy stored in the parallel elastic element">
       <Real unit="J"/>
     </ScalarVariable>
-    <!-- 21 -->
     <ScalarVariable name="F_iso" valueReference="20" causality="parameter" variability="fixed" initial="exact" description="Maximum isometric force F_ISO,Max (drop jump: 7000 N); must be positive">
       <Real unit="N" start="7000" min="0"/>
     </ScalarVariable>
-    <!-- 22 -->
     <ScalarVariable name="l_Mopt" valueReference="21" causality="parameter" variability="fixed" initial="exact" description="Optimal fibre length l_M,opt; must be positive">
       <Real unit="m" displayUnit="mm" start="0.08" min="0"/>
     </ScalarVariable>
-    <!-- 23 -->
     <ScalarVariable name="l_T0" valueReference="22" causality="parameter" variability="fixed" initial="exact" description="Tendon slack length l_T0; must be positive">
       <Real unit="m" displayUnit="mm" start="0.22" min="0"/>
     </ScalarVariable>
-    <!-- 24 -->
     <ScalarVariable name="v_max" valueReference="23" causality="parameter" variability="fixed" initial="exact" description="Velocity scale in optimal fibre lengths per second: d lambda_CE/dt = v_max * v_CE. 1 reproduces the thesis (Eq. 17); must be positive">
       <Real unit="1/s" start="1" min="0"/>
     </ScalarVariable>
-    <!-- 25 -->
     <ScalarVariable name="tolerance" valueReference="24" causality="parameter" variability="fixed" initial="exact" description="Relative and absolute error tolerance of the integration inside each step, in (0, 1)">
       <Real unit="1" start="1e-8" min="0" max="1"/>
     </ScalarVariable>
-    <!-- 26 -->
     <ScalarVariable name="excitation" valueReference="25" causality="input" variability="continuous" description="Neural excitation u in [0, 1], used with activationDynamics (Zajac 1989); its first derivative is used inside a step">
       <Real unit="1" start="1" min="0" max="1"/>
     </ScalarVariable>
-    <!-- 27 -->
     <ScalarVariable name="activationDynamics" valueReference="26" causality="parameter" variability="fixed" initial="exact" description="false (the thesis): the input activation is used directly. true: the activation is a state, da/dt = (u - a) (u/tau_act + (1 - u)/tau_deact), starting at the excitation">
       <Boolean start="false"/>
     </ScalarVariable>
-    <!-- 28 -->
     <ScalarVariable name="tau_act" valueReference="27" causality="parameter" variability="fixed" initial="exact" description="Activation time constant tau_act of the activation dynamics; must be positive">
       <Real unit="s" start="0.01" min="0"/>
     </ScalarVariable>
-    <!-- 29 -->
     <ScalarVariable name="tau_deact" valueReference="28" causality="parameter" variability="fixed" initial="exact" description="Deactivation time constant tau_deact of the activation dynamics; must be positive">
       <Real unit="s" start="0.04" min="0"/>
     </ScalarVariable>
-    <!-- 30 -->
     <ScalarVariable name="pennation_opt" valueReference="29" causality="parameter" variability="fixed" initial="exact" description="Pennation angle at optimal fibre length, constant-thickness geometry lambda_M sin(phi) = sin(pennation_opt); 0 (the thesis) has the fibre along the tendon; in [0, 60 deg]">
       <Real unit="rad" displayUnit="deg" start="0" min="0" max="1.0471975511965976"/>
     </ScalarVariable>
-    <!-- 31 -->
     <ScalarVariable name="alpha" valueReference="30" causality="output" variability="continuous" initial="calculated" description="The activation the contractile element uses now, in [0.01, 1]: max(activation, 0.01), or the activation state with activationDynamics">
       <Real unit="1"/>
     </ScalarVariable>
-    <!-- 32 -->
     <ScalarVariable name="pennation" valueReference="31" causality="output" variability="continuous" initial="calculated" description="Pennation angle phi of the fibre: lambda_M sin(phi) = sin(pennation_opt)">
       <Real unit="rad" displayUnit="deg"/>
     </ScalarVariable>
-    <!-- 33 -->
     <ScalarVariable name="W_MT" valueReference="32" causality="output" variability="continuous" initial="calculated" description="Work done on the unit through its length since initialization, integral of F_MT dl_MT">
       <Real unit="J"/>
     </ScalarVariable>
-    <!-- 34 -->
     <ScalarVariable name="W_CE" valueReference="33" causality="output" variability="continuous" initial="calculated" description="Work done by the contractile element since initialization, -integral of F_CE dl_CE with F_CE = F_SE; positive when it shortens under load">
       <Real unit="J"/>
     </ScalarVariable>
-    <!-- 35 -->
     <ScalarVariable name="activationState" valueReference="34" causality="local" variability="continuous" initial="calculated" description="The state a of the activation dynamics (Zajac 1989; He et al. 1991), in [0.01, 1]: what alpha shows with activationDynamics; without them it keeps its start value and the contractile element uses max(activation, 0.01)">
       <Real unit="1"/>
     </ScalarVariable>
-    <!-- 36 -->
     <ScalarVariable name="der(activationState)" valueReference="35" causality="local" variability="continuous" initial="calculated" description="da/dt = (u - a) (u / tau_act + (1 - u) / tau_deact) with u the excitation; 0 without activationDynamics">
       <Real unit="1/s" derivative="35"/>
     </ScalarVariable>
-    <!-- 37 -->
     <ScalarVariable name="der(W_CE)" valueReference="38" causality="local" variability="continuous" initial="calculated" description="dW_CE/dt = -F_SE dl_CE/dt, the power of the contractile element (value reference 38: 36 and 37 are the FMI 3.0 description's input derivatives)">
       <Real unit="W" derivative="34"/>
     </ScalarVariable>

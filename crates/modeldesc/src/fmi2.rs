@@ -704,8 +704,28 @@ pub fn check(d: &Description) -> Result<(), String> {
     Ok(())
 }
 
+/// Refuses an XML comment inside `<ModelVariables>` or `<ModelStructure>`: some importers
+/// (OMSimulator's Python reader) take every child node there for an element.
+pub fn no_comments_in_lists(text: &str) -> Result<(), String> {
+    for list in ["ModelVariables", "ModelStructure"] {
+        let (Some(start), Some(end)) = (
+            text.find(&format!("<{list}>")),
+            text.find(&format!("</{list}>")),
+        ) else {
+            continue;
+        };
+        if start < end && text[start..end].contains("<!--") {
+            return Err(format!(
+                "an XML comment inside <{list}>: some importers read it as a variable; put it outside the list"
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// Reads and checks a model description.
 pub fn read(text: &str) -> Result<Description, String> {
+    no_comments_in_lists(text)?;
     let d = parse(text)?;
     check(&d)?;
     Ok(d)

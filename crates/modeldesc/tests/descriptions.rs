@@ -236,3 +236,27 @@ fn the_source_hash_is_fnv1a_over_path_and_contents_of_each_file_in_order() {
     );
     std::fs::remove_dir_all(&root).unwrap();
 }
+
+/// No XML comment inside `<ModelVariables>` or `<ModelStructure>`, in either standard's
+/// description (OMSimulator's Python reader takes every child node there for an element).
+#[test]
+fn no_description_has_a_comment_inside_its_lists() {
+    for id in ["FootShank", "MusculotendonUnit"] {
+        let text = description(id);
+        fmi2::no_comments_in_lists(&text).unwrap_or_else(|e| panic!("{id}: {e}"));
+        let d = fmi2::read(&text).unwrap();
+        let (three, _) = fmi3::describe(&d).unwrap_or_else(|e| panic!("{id}: {e}"));
+        fmi2::no_comments_in_lists(&three).unwrap_or_else(|e| panic!("{id}, FMI 3.0: {e}"));
+    }
+    let commented = SMALL.replace(
+        "    <ScalarVariable name=\"u\"",
+        "    <!-- 2 -->\n    <ScalarVariable name=\"u\"",
+    );
+    let refused = fmi2::read(&commented).unwrap_err();
+    assert!(refused.contains("<ModelVariables>"), "{refused}");
+    let outside = SMALL.replace(
+        "  <ModelVariables>",
+        "  <!-- the variables -->\n  <ModelVariables>",
+    );
+    assert!(fmi2::read(&outside).is_ok());
+}
