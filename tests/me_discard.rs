@@ -131,6 +131,36 @@ fn a_finite_length_outside_the_domain_is_discarded_and_a_non_finite_one_refused(
             before == f.observe(),
             "the refused set changed the instance"
         );
+        // Also beside a state, as CasADi sets every input and state in one call.
+        let lambda_ce = Which::Mtu.vr("lambda_CE");
+        assert_eq!(
+            f.set_real(&[lambda_ce, l], &[1.0, bad]),
+            ERROR,
+            "{:?}",
+            f.log()
+        );
+        assert!(
+            before == f.observe(),
+            "the refused set changed the instance"
+        );
+    }
+    // Outside the declared range, or not a length at all: the master's mistake, an Error.
+    for (name, bad) in [
+        ("excitation", 1.5),
+        ("excitation", -0.1),
+        ("l_MT", -0.3),
+        ("l_MT", 0.0),
+    ] {
+        assert_eq!(
+            f.set_real(&[Which::Mtu.vr(name)], &[bad]),
+            ERROR,
+            "{name} = {bad}: {:?}",
+            f.log()
+        );
+        assert!(
+            before == f.observe(),
+            "the refused set changed the instance"
+        );
     }
     assert_eq!(f.set_real(&[l], &[0.3]), OK, "{:?}", f.log());
     assert_eq!(f.derivatives().0, OK);

@@ -149,12 +149,12 @@ fn assert_readable(message: &str) {
     }
 }
 
-/// How a length past the longest is answered: fmi2Error, but in model exchange once
-/// initialized fmi2Discard (a finite input outside the model's domain, as an integrator's
+/// How a length past the longest is answered: fmi2Error, but in model exchange's
+/// Continuous-Time Mode fmi2Discard (a finite input outside the model's domain, as an integrator's
 /// trial may give: FMI 2.0 §2.1.3), the instance unchanged either way.
 fn refusal(iface: Iface, phase: &str) -> i32 {
     match (iface, phase) {
-        (Iface::Me, "event" | "continuous") => DISCARD,
+        (Iface::Me, "continuous") => DISCARD,
         _ => ERROR,
     }
 }

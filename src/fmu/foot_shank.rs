@@ -473,6 +473,11 @@ impl Model for FootShank {
         }
     }
 
+    fn refusal_is_out_of_domain(&self, r: u32, x: f64) -> bool {
+        // Inside its declared range a refused force is one the leg has no finite motion for.
+        r == vr::F_MT && domain::F_MT.check(x).is_ok()
+    }
+
     fn set_real(&mut self, r: u32, x: f64) -> Result<(), String> {
         self.apply_real(r, x)?;
         // The force enters θ̈1 only through Acceleration::at.

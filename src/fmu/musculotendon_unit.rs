@@ -233,12 +233,15 @@ impl MusculotendonUnit {
     /// unknowns are the values the FMU starts with.
     fn configuration(&mut self) -> &Configuration {
         if self.cache.is_none() {
-            let c = match self.known_configuration() {
-                Some(c) => *c,
-                None => self.solve_configuration(),
+            let (c, solved) = match self.known_configuration() {
+                Some(c) => (*c, false),
+                None => (self.solve_configuration(), true),
             };
             self.cache = Some(c);
-            if self.initialized {
+            // Only a configuration with every output finite becomes `known`, the start a
+            // step may take (`start_is_known`), and books a length jump's work; a non-finite
+            // one stays in `cache` for the reads, which the layer then refuses.
+            if self.initialized && (!solved || outputs_finite(&c, self.params())) {
                 self.known = Some((KnownAt::of(&self.unit), c));
                 if let Some(energy_before) = self.jump_from.take() {
                     let (t, se, pe) = c.stored_energy(self.params().tendon_slack());
@@ -250,6 +253,23 @@ impl MusculotendonUnit {
             Some(c) => c,
             None => unreachable!("the cache was filled above"),
         }
+    }
+
+    /// Solves what a set left unsolved, so that what depends on it (W_MT's booked jump, the
+    /// warm start of a state set) is as if the set had solved it at once.
+    fn settle(&mut self) {
+        if self.cache.is_none() {
+            self.configuration();
+        }
+    }
+
+    /// Whether the configuration now is `known`: solved with every output finite.
+    fn start_is_known(&self) -> bool {
+        self.known.as_ref().is_some_and(|(at, c)| {
+            *at == KnownAt::of(&self.unit)
+                && c.activation == self.unit.activation
+                && c.lambda_ce == self.unit.lambda_ce
+        })
     }
 
     /// The configuration now, solved; it changes nothing (reads change nothing a state
@@ -464,7 +484,8 @@ impl Model for MusculotendonUnit {
     }
 
     // The contract of Model: `set_real` checks before it assigns, or restores what it
-    // assigned, and in step mode checks the new configuration; `do_step` checks its end one.
+    // assigned; in co-simulation step mode the configuration it gives is solved by the next
+    // read or step, which check it; in model exchange at once. `do_step` checks its end.
 
     fn new() -> Self {
         let params = Parameters {
@@ -511,9 +532,7 @@ impl Model for MusculotendonUnit {
             vr::PENNATION_OPT => p.optimal_pennation,
             vr::W_MT => {
                 // A length set since the last solve has work to book first.
-                if self.jump_from.is_some() {
-                    self.configuration();
-                }
+                self.settle();
                 self.work_mt() * p.max_isometric_force * p.optimal_fiber_length
             }
             vr::W_CE => self.unit.work_ce * p.max_isometric_force * p.optimal_fiber_length,
@@ -577,11 +596,42 @@ impl Model for MusculotendonUnit {
             && x != self.unit.input.length
             && self.jump_from.is_none();
         let energy_before = if jump { self.stored_energy() } else { 0.0 };
+        // In model exchange a master's integrator tries inputs: one the model has no finite
+        // configuration for is refused at once (the layer answers Discard), not at a read.
+        let before = self
+            .model_exchange
+            .then(|| (Saved::of(self), self.jump_from));
         self.assign(r, x)?;
         if jump {
             self.jump_from = Some(energy_before);
         }
+        if let Some((saved, jump_from)) = before {
+            self.settle();
+            if !self.start_is_known() {
+                let bad = first_non_finite_output(self).unwrap_or_default();
+                saved.restore(self);
+                self.jump_from = jump_from;
+                self.cache = None;
+                let name = interface::INFO
+                    .variables
+                    .iter()
+                    .find(|v| v.vr == r)
+                    .map_or("?", |v| v.name);
+                return Err(format!("{name} = {} would make {bad}", exact(x)));
+            }
+        }
         Ok(())
+    }
+
+    fn refusal_is_out_of_domain(&self, r: u32, x: f64) -> bool {
+        // Inside its declared range a refused value is outside the model's domain: a length
+        // past the longest physical one, or inputs with no finite configuration.
+        match r {
+            vr::L_MT => x > 0.0,
+            vr::ACTIVATION => domain::ACTIVATION.check(x).is_ok(),
+            vr::EXCITATION => domain::EXCITATION.check(x).is_ok(),
+            _ => false,
+        }
     }
 
     fn set_tolerance(&mut self, tolerance: f64) -> Result<(), String> {
@@ -660,17 +710,15 @@ impl Model for MusculotendonUnit {
     fn do_step(&mut self, t: f64, h: f64) -> Result<Option<String>, StepError> {
         // The step starts from the configuration at the inputs as set: a set since the last
         // step or read is solved here, and checked, as the end of every step is.
-        if self.cache.is_none() {
-            let p = *self.params();
-            if !outputs_finite(self.configuration(), &p) {
-                let bad = first_non_finite_output(self).unwrap_or_default();
-                return Err(StepError::Discard(format!(
-                    "the inputs as set (l_MT = {} m, activation = {}, excitation = {}) give a non-finite {bad}: no step starts from there",
-                    exact(self.unit.input.length),
-                    exact(self.activation_input),
-                    exact(self.unit.excitation.length),
-                )));
-            }
+        self.settle();
+        if !self.start_is_known() {
+            let bad = first_non_finite_output(self).unwrap_or_default();
+            return Err(StepError::Discard(format!(
+                "the inputs as set (l_MT = {} m, activation = {}, excitation = {}) give a non-finite {bad}: no step starts from there",
+                exact(self.unit.input.length),
+                exact(self.activation_input),
+                exact(self.unit.excitation.length),
+            )));
         }
         let before = Saved::of(self);
         let start = known_configuration(&self.cache, &self.known, &self.unit);
@@ -761,10 +809,9 @@ impl Model for MusculotendonUnit {
         let &[lambda_ce, activation, work_ce] = x else {
             unreachable!("the layer checks the number of states")
         };
-        // The work of a length set since the last solve is booked at the states it was set at.
-        if self.jump_from.is_some() {
-            self.configuration();
-        }
+        // What a set left unsolved is solved at the states it was set at: its work booked,
+        // and the warm start of the force balance below as if the set had solved at once.
+        self.settle();
         if !(lambda_ce > 0.0) {
             return Err(format!("lambda_CE = {lambda_ce} is not positive"));
         }
@@ -837,7 +884,7 @@ impl Model for MusculotendonUnit {
         // A state holds its configuration solved and a length jump's work booked, as a read
         // now would leave them; this instance books the same when it next solves.
         if copy.initialized {
-            copy.configuration();
+            copy.settle();
         }
         let mut known = copy
             .initialized

@@ -41,6 +41,13 @@ pub trait Model: Clone + Send + 'static {
     /// solved by the next read or step (the muscle does); the layer refuses a read of a
     /// non-finite Real, and `do_step` discards a step from a non-finite start.
     fn set_real(&mut self, vr: u32, value: f64) -> Result<(), String>;
+    /// Whether a finite `value` that `set_real` refused for `vr` lies inside the variable's
+    /// declared range, so outside the model's domain only: in model exchange a master's
+    /// integrator may try it, and gets Discard for it (FMI 2.0 §2.1.3); a value outside the
+    /// declared range is a master's mistake, an Error.
+    fn refusal_is_out_of_domain(&self, _vr: u32, _value: f64) -> bool {
+        false
+    }
     fn get_integer(&mut self, _vr: u32) -> i32 {
         0
     }

@@ -50,7 +50,13 @@ impl<M: Model> CoSimulation for Instance<M> {
                     return Err(this.refuse_with(C, format_args!("{} is not an input", v.name)));
                 }
             }
-            this.apply_all(C, vr, values, |m, r, x| m.set_input_derivative(r, x))
+            this.apply_all(
+                C,
+                vr,
+                values,
+                |m, r, x| m.set_input_derivative(r, x),
+                values::errors,
+            )
         })
     }
 

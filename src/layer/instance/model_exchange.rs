@@ -15,12 +15,18 @@ impl<M: Model> Instance<M> {
         self.answer(|this| {
             this.allow(call)?;
             this.check_count(call, out.len(), expected)?;
-            // Outside the model's domain a function has no value to give: fmi2Discard, so
-            // that a variable-step integrator retries with a shorter step (FMI 2.0 §2.1.3).
-            read(&mut this.model, out).map_err(|why| this.report(Status::Discard, call, &why))?;
+            // Outside the model's domain a function has no value to give: while the master
+            // integrates, fmi2Discard, so that its integrator retries with a shorter step (FMI
+            // 2.0 §2.1.3); in any other phase there is no step to shorten: fmi2Error.
+            let refused = if this.integrating() {
+                Status::Discard
+            } else {
+                Status::Error
+            };
+            read(&mut this.model, out).map_err(|why| this.report(refused, call, &why))?;
             match out.iter().position(|x| !x.is_finite()) {
                 Some(i) => Err(this.report(
-                    Status::Discard,
+                    refused,
                     call,
                     &format!(
                         "entry {i} is {}: the state has left the model's domain",
@@ -78,9 +84,14 @@ impl<M: Model> ModelExchange for Instance<M> {
             }
             // A finite state the model has no configuration for is outside its domain: a
             // variable-step integrator's trial overshot, and retries with a shorter step.
+            let refused = if this.integrating() {
+                Status::Discard
+            } else {
+                Status::Error
+            };
             this.model.set_continuous_states(x).map_err(|why| {
                 this.report(
-                    Status::Discard,
+                    refused,
                     C,
                     &format!("{why}; the state is kept (outside the model's domain: retry with a shorter step)"),
                 )

@@ -12,8 +12,14 @@ fn integer_kind(call: Call) -> Kind {
     }
 }
 
+/// The answer to every refused value of a call that model exchange never discards.
+pub(super) fn errors<M, T>(_: &M, _: u32, _: T) -> Status {
+    Status::Error
+}
+
 impl<M: Model> Instance<M> {
     /// Sets values one by one after checking all of them, so a refused call changes nothing.
+    /// `status_of` answers a value the model refuses.
     fn set_values<T: Copy + std::fmt::Debug>(
         &mut self,
         call: Call,
@@ -21,6 +27,7 @@ impl<M: Model> Instance<M> {
         vr: &[u32],
         values: &[T],
         mut apply: impl FnMut(&mut M, u32, T) -> Result<(), String>,
+        status_of: impl Fn(&M, u32, T) -> Status,
     ) -> Status {
         self.answer(|this| {
             this.allow(call)?;
@@ -29,45 +36,46 @@ impl<M: Model> Instance<M> {
                 let v = this.lookup(call, r, kind)?;
                 this.check_settable(call, v)?;
             }
-            this.apply_all(call, vr, values, &mut apply)
+            this.apply_all(call, vr, values, &mut apply, status_of)
         })
     }
 
     /// Applies checked values one by one, all or none. `apply` refuses a single value without
-    /// changing the model, so only several values need a copy to fall back to.
+    /// changing the model, so only several values need a copy to fall back to; `status_of`
+    /// answers the refused one.
     pub(super) fn apply_all<T: Copy>(
         &mut self,
         call: Call,
         vr: &[u32],
         values: &[T],
         mut apply: impl FnMut(&mut M, u32, T) -> Result<(), String>,
+        status_of: impl Fn(&M, u32, T) -> Status,
     ) -> Result<(), Status> {
-        let refused = self.model_refusal(call);
         if let ([r], [x]) = (vr, values) {
-            return apply(&mut self.model, *r, *x).map_err(|why| self.report(refused, call, &why));
+            return apply(&mut self.model, *r, *x).map_err(|why| {
+                let status = status_of(&self.model, *r, *x);
+                self.report(status, call, &why)
+            });
         }
         let mut candidate = self.model.clone();
         for (&r, &x) in vr.iter().zip(values) {
             if let Err(why) = apply(&mut candidate, r, x) {
-                return Err(self.report(refused, call, &why));
+                let status = status_of(&candidate, r, x);
+                return Err(self.report(status, call, &why));
             }
         }
         self.model = candidate;
         Ok(())
     }
 
-    /// The status of a value the model refuses. In model exchange after initialization a
-    /// master sets inputs and states that its integrator tries: a finite one outside the
-    /// model's domain is fmi2Discard, so that the integrator retries with a shorter step (FMI
-    /// 2.0 §2.1.3); non-finite values never reach the model there (`set_real`).
+    /// Whether a model-exchange master is integrating (Continuous-Time Mode): a finite state
+    /// or input it sets there that lies outside the model's domain (inside its declared
+    /// range) is its integrator's trial, answered with Discard so that it retries with a
+    /// shorter step (FMI 2.0 §2.1.3); everywhere else, and for a NaN or a value outside the
+    /// declared range, a refusal is an Error.
     #[inline]
-    fn model_refusal(&self, call: Call) -> Status {
-        let integrating = matches!(self.phase, Phase::EventMode | Phase::ContinuousTimeMode);
-        if call == Call::SetReal && self.interface == Interface::ModelExchange && integrating {
-            Status::Discard
-        } else {
-            Status::Error
-        }
+    pub(super) fn integrating(&self) -> bool {
+        self.interface == Interface::ModelExchange && self.phase == Phase::ContinuousTimeMode
     }
 
     fn get_values<T>(
@@ -182,44 +190,71 @@ impl<M: Model> Instance<M> {
                 let v = this.lookup(C, target, Kind::Real)?;
                 if !(states && info.states.contains(&r)) {
                     this.check_settable(C, v)?;
-                } else if !x.is_finite() {
+                }
+                if !x.is_finite() && (states || this.integrating()) {
                     return Err(this.refuse_with(
                         C,
-                        format_args!("{} = {x} is not finite; the state is kept", v.name),
+                        format_args!("{} = {x} is not finite; nothing is set", v.name),
                     ));
                 }
             }
-            let n = info.states.len();
-            this.apply_all(C, vr, values, |m, r, x| {
-                if let Some(input) = info.derivative_of(r) {
-                    return m.set_input_derivative(input, x);
+            let integrating = this.integrating();
+            let is_state = |r: u32| states && info.states.contains(&r);
+            // The inputs and their derivatives first, then every state named in one
+            // set_continuous_states: the point set is the one the call names, whatever its
+            // order.
+            let mut candidate = this.model.clone();
+            for (&r, &x) in vr.iter().zip(values) {
+                let set = match info.derivative_of(r) {
+                    Some(input) => candidate.set_input_derivative(input, x),
+                    None if is_state(r) => continue,
+                    None => candidate.set_real(r, x),
+                };
+                if let Err(why) = set {
+                    let status = if integrating && candidate.refusal_is_out_of_domain(r, x) {
+                        Status::Discard
+                    } else {
+                        Status::Error
+                    };
+                    return Err(this.report(status, C, &why));
                 }
-                match info.states.iter().position(|&s| s == r).filter(|_| states) {
-                    Some(i) => {
-                        let mut all = vec![0.0; n];
-                        m.continuous_states(&mut all);
+            }
+            if vr.iter().any(|&r| is_state(r)) {
+                let mut all = vec![0.0; info.states.len()];
+                candidate.continuous_states(&mut all);
+                for (&r, &x) in vr.iter().zip(values) {
+                    if let Some(i) = info.states.iter().position(|&s| s == r) {
                         all[i] = x;
-                        m.set_continuous_states(&all)
                     }
-                    None => m.set_real(r, x),
                 }
-            })
+                if let Err(why) = candidate.set_continuous_states(&all) {
+                    let status = if integrating {
+                        Status::Discard
+                    } else {
+                        Status::Error
+                    };
+                    return Err(this.report(status, C, &format!("{why}; the state is kept")));
+                }
+            }
+            this.model = candidate;
+            Ok(())
         })
     }
 }
 
 impl<M: Model> Values for Instance<M> {
     fn get_real(&mut self, vr: &[u32], out: &mut [f64]) -> Status {
-        if self.names_input_derivative(vr) {
-            return self.get_reals_with_input_derivatives(vr, out);
-        }
-        let status = self.get_values(Call::GetReal, Kind::Real, vr, out, |m, v, time| {
-            if v.causality == Causality::Independent {
-                time
-            } else {
-                m.get_real(v.vr)
-            }
-        });
+        let status = if self.names_input_derivative(vr) {
+            self.get_reals_with_input_derivatives(vr, out)
+        } else {
+            self.get_values(Call::GetReal, Kind::Real, vr, out, |m, v, time| {
+                if v.causality == Causality::Independent {
+                    time
+                } else {
+                    m.get_real(v.vr)
+                }
+            })
+        };
         // A set input is solved when it is read (a model checks its steps' ends, not each
         // set): a master never gets a non-finite number with fmi2OK.
         if status == Status::Ok && !out.iter().all(|x| x.is_finite()) {
@@ -251,19 +286,38 @@ impl<M: Model> Values for Instance<M> {
         {
             return self.set_reals_with_derivatives_or_states(vr, values);
         }
-        if self.model_refusal(Call::SetReal) == Status::Discard {
+        let integrating = self.integrating();
+        if integrating {
             if let Some(i) = values.iter().position(|x| !x.is_finite()) {
                 return self.refuse_non_finite_input(vr, values, i);
             }
         }
-        self.set_values(Call::SetReal, Kind::Real, vr, values, |m, r, x| {
-            m.set_real(r, x)
-        })
+        self.set_values(
+            Call::SetReal,
+            Kind::Real,
+            vr,
+            values,
+            |m, r, x| m.set_real(r, x),
+            move |m, r, x| {
+                if integrating && m.refusal_is_out_of_domain(r, x) {
+                    Status::Discard
+                } else {
+                    Status::Error
+                }
+            },
+        )
     }
 
     fn set_integer(&mut self, call: Call, vr: &[u32], values: &[i32]) -> Status {
         let kind = integer_kind(call);
-        self.set_values(call, kind, vr, values, |m, r, x| m.set_integer(r, x))
+        self.set_values(
+            call,
+            kind,
+            vr,
+            values,
+            |m, r, x| m.set_integer(r, x),
+            errors,
+        )
     }
 
     fn no_variables(&mut self, call: Call, vr: &[u32]) -> Status {
@@ -298,13 +352,19 @@ impl<M: Model> Values for Instance<M> {
                     M::info().variable(r, Kind::Boolean).map_or("?", |v| v.name)
                 )),
             },
+            errors,
         )
     }
 
     fn set_string_count(&mut self, vr: &[u32]) -> Status {
         let none: Vec<()> = vr.iter().map(|_| ()).collect();
-        self.set_values(Call::SetString, Kind::String, vr, &none, |_, r, _| {
-            Err(format!("no String {r}"))
-        })
+        self.set_values(
+            Call::SetString,
+            Kind::String,
+            vr,
+            &none,
+            |_, r, _| Err(format!("no String {r}")),
+            errors,
+        )
     }
 }
