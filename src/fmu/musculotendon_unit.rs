@@ -57,6 +57,8 @@ pub struct MusculotendonUnit {
     /// jump, W_MT's share, is booked when the configuration at the new length is solved
     /// ([`Self::configuration`]). `Some` only while `cache` is `None`.
     jump_from: Option<f64>,
+    /// The last solved configuration that had an output not finite (see `configuration`).
+    unfit: Configuration,
 }
 
 /// What a configuration depends on besides activation and λ_CE (which it holds): l_MT now
@@ -237,11 +239,15 @@ impl MusculotendonUnit {
                 Some(c) => (*c, false),
                 None => (self.solve_configuration(), true),
             };
+            // A solved configuration with an output that is not finite is neither cached
+            // nor known and books no work: the reads get it (the layer refuses them), no step
+            // starts from it (`cache` stays `None`), and a later set may still mend it.
+            if self.initialized && solved && !outputs_finite(&c, self.params()) {
+                self.unfit = c;
+                return &self.unfit;
+            }
             self.cache = Some(c);
-            // Only a configuration with every output finite becomes `known`, the start a
-            // step may take (`start_is_known`), and books a length jump's work; a non-finite
-            // one stays in `cache` for the reads, which the layer then refuses.
-            if self.initialized && (!solved || outputs_finite(&c, self.params())) {
+            if self.initialized {
                 self.known = Some((KnownAt::of(&self.unit), c));
                 if let Some(energy_before) = self.jump_from.take() {
                     let (t, se, pe) = c.stored_energy(self.params().tendon_slack());
@@ -261,15 +267,6 @@ impl MusculotendonUnit {
         if self.cache.is_none() {
             self.configuration();
         }
-    }
-
-    /// Whether the configuration now is `known`: solved with every output finite.
-    fn start_is_known(&self) -> bool {
-        self.known.as_ref().is_some_and(|(at, c)| {
-            *at == KnownAt::of(&self.unit)
-                && c.activation == self.unit.activation
-                && c.lambda_ce == self.unit.lambda_ce
-        })
     }
 
     /// The configuration now, solved; it changes nothing (reads change nothing a state
@@ -517,6 +514,7 @@ impl Model for MusculotendonUnit {
             cache: None,
             known: None,
             jump_from: None,
+            unfit: Configuration::default(),
         }
     }
 
@@ -607,7 +605,7 @@ impl Model for MusculotendonUnit {
         }
         if let Some((saved, jump_from)) = before {
             self.settle();
-            if !self.start_is_known() {
+            if self.cache.is_none() {
                 let bad = first_non_finite_output(self).unwrap_or_default();
                 saved.restore(self);
                 self.jump_from = jump_from;
@@ -711,7 +709,7 @@ impl Model for MusculotendonUnit {
         // The step starts from the configuration at the inputs as set: a set since the last
         // step or read is solved here, and checked, as the end of every step is.
         self.settle();
-        if !self.start_is_known() {
+        if self.cache.is_none() {
             let bad = first_non_finite_output(self).unwrap_or_default();
             return Err(StepError::Discard(format!(
                 "the inputs as set (l_MT = {} m, activation = {}, excitation = {}) give a non-finite {bad}: no step starts from there",

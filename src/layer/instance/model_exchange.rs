@@ -4,6 +4,19 @@
 use super::*;
 
 impl<M: Model> Instance<M> {
+    /// Reports a state or value outside the model's domain: Discard while the master
+    /// integrates (`integrating`), else Error.
+    #[cold]
+    #[inline(never)]
+    fn report_outside(&mut self, call: Call, why: &str) -> Status {
+        let status = if self.integrating() {
+            Status::Discard
+        } else {
+            Status::Error
+        };
+        self.report(status, call, why)
+    }
+
     /// Reads a vector of the model (states, derivatives, ...) after the phase and length checks.
     fn read_vector(
         &mut self,
@@ -18,15 +31,9 @@ impl<M: Model> Instance<M> {
             // Outside the model's domain a function has no value to give: while the master
             // integrates, fmi2Discard, so that its integrator retries with a shorter step (FMI
             // 2.0 §2.1.3); in any other phase there is no step to shorten: fmi2Error.
-            let refused = if this.integrating() {
-                Status::Discard
-            } else {
-                Status::Error
-            };
-            read(&mut this.model, out).map_err(|why| this.report(refused, call, &why))?;
+            read(&mut this.model, out).map_err(|why| this.report_outside(call, &why))?;
             match out.iter().position(|x| !x.is_finite()) {
-                Some(i) => Err(this.report(
-                    refused,
+                Some(i) => Err(this.report_outside(
                     call,
                     &format!(
                         "entry {i} is {}: the state has left the model's domain",
@@ -84,14 +91,8 @@ impl<M: Model> ModelExchange for Instance<M> {
             }
             // A finite state the model has no configuration for is outside its domain: a
             // variable-step integrator's trial overshot, and retries with a shorter step.
-            let refused = if this.integrating() {
-                Status::Discard
-            } else {
-                Status::Error
-            };
             this.model.set_continuous_states(x).map_err(|why| {
-                this.report(
-                    refused,
+                this.report_outside(
                     C,
                     &format!("{why}; the state is kept (outside the model's domain: retry with a shorter step)"),
                 )
