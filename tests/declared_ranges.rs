@@ -19,8 +19,8 @@ use dropjump_fmu as _;
 const OK: c_int = 0;
 const ERROR: c_int = 3;
 
-type Logger2 =
-    unsafe extern "C" fn(*mut c_void, *const c_char, c_int, *const c_char, *const c_char, ...);
+// The tests' C-variadic logger and its environment (crates/testkit/src/logger.rs).
+use dropjump_testkit::logger::{variadic_logger, Routed, VariadicLogger as Logger2};
 
 #[repr(C)]
 struct CallbackFunctions {
@@ -67,8 +67,8 @@ extern "C" {
     fn fmi3FreeInstance(c: *mut c_void);
 }
 
-/// The messages an instance logged.
-type Log = Mutex<Vec<String>>;
+/// The messages an instance logged, behind the sink of the variadic logger.
+type Log = Routed<Mutex<Vec<String>>>;
 
 fn text(p: *const c_char) -> String {
     if p.is_null() {
@@ -78,9 +78,7 @@ fn text(p: *const c_char) -> String {
     }
 }
 
-// The FMU calls the variadic FMI 2.0 logger as logger(env, name, status, category, "%s", msg):
-// this callee reads the one argument after the format, where a C variadic call passes it on
-// the ABIs the library supports (x86-64 SysV, AArch64).
+// The sink of the variadic FMI 2.0 logger: the formatted message.
 unsafe extern "C" fn record2(
     env: *mut c_void,
     _name: *const c_char,
@@ -89,7 +87,7 @@ unsafe extern "C" fn record2(
     _format: *const c_char,
     message: *const c_char,
 ) {
-    let log = unsafe { &*(env as *const Log) };
+    let log = unsafe { Routed::<Mutex<Vec<String>>>::inner_of(env) };
     log.lock().unwrap().push(text(message));
 }
 
@@ -99,7 +97,7 @@ unsafe extern "C" fn record3(
     _category: *const c_char,
     message: *const c_char,
 ) {
-    let log = unsafe { &*(env as *const Log) };
+    let log = unsafe { Routed::<Mutex<Vec<String>>>::inner_of(env) };
     log.lock().unwrap().push(text(message));
 }
 
@@ -119,27 +117,16 @@ enum Value {
 /// A fresh co-simulation instance in instantiated mode, given `x` for variable `v`: the status
 /// and what the instance logged.
 fn set(d: &Description, standard: Standard, v: &Var, x: Value) -> (c_int, Vec<String>) {
-    let log: Box<Log> = Box::new(Mutex::new(Vec::new()));
-    let env = &*log as *const Log as *mut c_void;
+    let log: Box<Log> = Box::new(Routed::new(record2, Mutex::new(Vec::new())));
+    let env = log.env();
     let name = CString::new("ranges").unwrap();
     let guid = CString::new(d.guid.as_str()).unwrap();
     let vr = [v.vr];
     let status = unsafe {
         match standard {
             Standard::Fmi2 => {
-                type Recorder = unsafe extern "C" fn(
-                    *mut c_void,
-                    *const c_char,
-                    c_int,
-                    *const c_char,
-                    *const c_char,
-                    *const c_char,
-                );
                 let functions = CallbackFunctions {
-                    // SAFETY: see `record2`.
-                    logger: Some(std::mem::transmute::<Recorder, Logger2>(
-                        record2 as Recorder,
-                    )),
+                    logger: Some(variadic_logger()),
                     allocate_memory: None,
                     free_memory: None,
                     step_finished: None,
@@ -189,7 +176,7 @@ fn set(d: &Description, standard: Standard, v: &Var, x: Value) -> (c_int, Vec<St
             }
         }
     };
-    let said = log.lock().unwrap().clone();
+    let said = log.inner.lock().unwrap().clone();
     (status, said)
 }
 

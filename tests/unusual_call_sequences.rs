@@ -103,7 +103,7 @@ fn a_logger_may_call_state_functions_from_within_a_state_call() {
         state: Fmi2FmuState,
         answered: AtomicI32,
     }
-    // Called as logger(env, name, status, category, "%s", message): see crates/testkit.
+    // The sink of the tests' variadic logger (crates/testkit/src/logger.rs).
     unsafe extern "C" fn reenter(
         env: *mut c_void,
         _: *const c_char,
@@ -112,19 +112,11 @@ fn a_logger_may_call_state_functions_from_within_a_state_call() {
         _: *const c_char,
         _: *const c_char,
     ) {
-        let r = unsafe { &*(env as *const Reentry) };
+        let r = unsafe { Routed::<Reentry>::inner_of(env) };
         let mut size = 0usize;
         let s = unsafe { fmi2SerializedFMUstateSize(r.other, r.state, &mut size) };
         r.answered.store(s, Ordering::SeqCst);
     }
-    type Plain = unsafe extern "C" fn(
-        *mut c_void,
-        *const c_char,
-        c_int,
-        *const c_char,
-        *const c_char,
-        *const c_char,
-    );
 
     let mut muscle = Fmu::new(Which::Mtu);
     muscle.init();
@@ -132,15 +124,16 @@ fn a_logger_may_call_state_functions_from_within_a_state_call() {
     assert_eq!(s, OK);
     let (s, own) = muscle.get_state();
     assert_eq!(s, OK);
-    let reentry = Box::new(Reentry {
-        other: muscle.c,
-        state: own,
-        answered: AtomicI32::new(-1),
-    });
+    let reentry = Box::new(Routed::new(
+        reenter,
+        Reentry {
+            other: muscle.c,
+            state: own,
+            answered: AtomicI32::new(-1),
+        },
+    ));
     let mut cb = callbacks(std::ptr::null());
-    cb.component_environment = &*reentry as *const Reentry as *mut c_void;
-    // SAFETY: a non-variadic callee of the one argument the FMU passes (see crates/testkit).
-    cb.logger = Some(unsafe { std::mem::transmute::<Plain, VariadicLogger>(reenter as Plain) });
+    cb.component_environment = reentry.env();
     let leg = instantiate_raw(Some("leg"), 1, Some(Which::Leg.info().guid), Some(&cb));
     assert!(!leg.is_null());
     // The leg refuses the muscle's state and logs why; its logger asks the muscle about one of
@@ -165,7 +158,7 @@ fn a_logger_may_call_state_functions_from_within_a_state_call() {
     };
     assert_eq!(status, ERROR, "a state of the other model is refused");
     assert_eq!(
-        reentry.answered.load(Ordering::SeqCst),
+        reentry.inner.answered.load(Ordering::SeqCst),
         OK,
         "the logger's call into the library was answered"
     );

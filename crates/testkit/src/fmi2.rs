@@ -13,6 +13,8 @@ use std::ffi::{c_char, c_int, c_uint, c_void, CStr, CString};
 use std::ptr::{null, null_mut};
 use std::sync::Mutex;
 
+pub use crate::logger::{variadic_logger, Routed, Sink, VariadicLogger};
+
 pub const OK: i32 = 0;
 pub const WARNING: i32 = 1;
 pub const DISCARD: i32 = 2;
@@ -95,7 +97,11 @@ impl Which {
 /// One logged message: status, category, message.
 pub type Entry = (i32, String, String);
 
+/// An instance's log, and its environment for the variadic logger (which finds the sink
+/// `record` as its first field: see `crate::logger`).
+#[repr(C)]
 pub struct LogBook {
+    sink: Sink,
     entries: Mutex<Vec<Entry>>,
     /// Set when the FMU called the logger with a format other than "%s".
     bad_format: Mutex<Option<String>>,
@@ -107,10 +113,8 @@ impl LogBook {
     }
 }
 
-// The FMU always calls the (variadic) logger as logger(env, name, status, category, "%s", msg).
-// Rust cannot define a variadic function on stable, so this one takes the one string argument
-// by name; on the C ABIs this library supports (x86-64 SysV, AArch64 Linux) a variadic call
-// passes its sixth argument exactly where a non-variadic callee reads it.
+// The sink of every LogBook: the variadic logger formatted the message; the format the FMU
+// gave is checked to be "%s".
 unsafe extern "C" fn record(
     env: *mut c_void,
     _name: *const c_char,
@@ -131,33 +135,26 @@ unsafe extern "C" fn record(
     if format != "%s" {
         *book.bad_format.lock().unwrap() = Some(format.clone());
     }
-    let message = if format == "%s" { s(message) } else { format };
+    let message = if message.is_null() {
+        format
+    } else {
+        s(message)
+    };
     book.entries
         .lock()
         .unwrap()
         .push((status, s(category), message));
 }
 
+/// Callbacks whose logger records into `book` (NULL: no log kept).
 pub fn callbacks(book: *const LogBook) -> CallbackFunctions {
-    type Recorder = unsafe extern "C" fn(
-        *mut c_void,
-        *const c_char,
-        c_int,
-        *const c_char,
-        *const c_char,
-        *const c_char,
-    );
-    let mut cb = CallbackFunctions {
-        logger: None,
+    CallbackFunctions {
+        logger: Some(variadic_logger()),
         allocate_memory: None,
         free_memory: None,
         step_finished: None,
         component_environment: book as *mut c_void,
-    };
-    // SAFETY: see `record`: a non-variadic callee of the one argument the FMU passes.
-    cb.logger =
-        Some(unsafe { std::mem::transmute::<Recorder, VariadicLogger>(record as Recorder) });
-    cb
+    }
 }
 
 /// An FMU instance with its own log.
@@ -170,6 +167,7 @@ pub struct Fmu {
 
 pub fn new_book() -> Box<LogBook> {
     Box::new(LogBook {
+        sink: record,
         entries: Mutex::new(Vec::new()),
         bad_format: Mutex::new(None),
     })
@@ -462,10 +460,6 @@ pub fn payload_offset(which: Which) -> usize {
     let info = which.info();
     6 + 2 + 2 + info.identifier.len() + 2 + info.guid.len() + 4
 }
-
-/// The FMI 2.0 logger's type: variadic, with the format "%s" and the message after it.
-pub type VariadicLogger =
-    unsafe extern "C" fn(*mut c_void, *const c_char, i32, *const c_char, *const c_char, ...);
 
 /// A tiny deterministic PRNG (xorshift64*), so tests need no crate for randomness.
 #[derive(Clone)]

@@ -9,10 +9,13 @@
 // The masters hand FMU states and instances to the C ABI as a C master would, stale and
 // foreign ones included: the FMU library, not the caller, decides what it dereferences.
 #![allow(clippy::not_unsafe_ptr_arg_deref)]
+// Under Miri, the tests' variadic FMI 2.0 logger is Rust (it runs no C): see `logger`.
+#![cfg_attr(miri, feature(c_variadic))]
 pub mod cases;
 mod fmi2;
 pub mod fmi3;
 pub mod fuzz;
+pub mod logger;
 pub mod me;
 pub mod state_checks;
 pub mod workloads;
