@@ -851,6 +851,18 @@ impl Model for MusculotendonUnit {
     fn read_state(&mut self, r: &mut state::Reader) -> Result<(), String> {
         let mut known = [f64::NAN; 2];
         self.fields(r, &mut known)?;
+        // The configuration's λ_SE and exponential are both NaN (none known: what the writer
+        // writes before initialization) or, once initialized, both finite; anything else no
+        // instance writes (issue 21's fuzzing found such a state accepted and rewritten).
+        let none = known.iter().all(|v| v.to_bits() == f64::NAN.to_bits());
+        let some = self.initialized && known.iter().all(|v| v.is_finite());
+        if !(none || some) {
+            return Err(format!(
+                "the serialized FMU state holds a configuration no MusculotendonUnit can have \
+                 (λ_SE {}, SE exponential {})",
+                known[0], known[1]
+            ));
+        }
         self.cache = None;
         self.known = None;
         self.jump_from = None;
