@@ -11,7 +11,7 @@ use dropjump_fmu::layer::model::Model;
 use dropjump_fmu::layer::variables::{Causality, Kind, ModelInfo, Variable};
 use std::ffi::{c_char, c_int, c_uint, c_void, CStr, CString};
 use std::ptr::{null, null_mut};
-use std::sync::Mutex;
+use std::sync::{Arc, Mutex};
 
 pub use crate::logger::{variadic_logger, Routed, Sink, VariadicLogger};
 
@@ -161,12 +161,14 @@ pub fn callbacks(book: *const LogBook) -> CallbackFunctions {
 pub struct Fmu {
     pub c: Fmi2Component,
     pub which: Which,
-    pub book: Box<LogBook>,
+    /// Shared, not boxed: the FMU holds a pointer into it, which moving a `Box` (a unique
+    /// owner) would invalidate under Miri's aliasing rules.
+    pub book: Arc<LogBook>,
     pub time: f64,
 }
 
-pub fn new_book() -> Box<LogBook> {
-    Box::new(LogBook {
+pub fn new_book() -> Arc<LogBook> {
+    Arc::new(LogBook {
         sink: record,
         entries: Mutex::new(Vec::new()),
         bad_format: Mutex::new(None),
@@ -400,6 +402,12 @@ impl CoSimFmu for Fmu {
 
     fn new_cs(which: Which) -> Fmu {
         Fmu::new(which)
+    }
+    fn reals_bits(&self) -> Option<Vec<u64>> {
+        Fmu::reals_bits(self)
+    }
+    fn step_status(&mut self, h: f64) -> i32 {
+        self.do_step(h)
     }
     fn init(&mut self) {
         Fmu::init(self)

@@ -7,7 +7,7 @@ use crate::{nx, CoSimFmu, Entry, Which, OK, WARNING};
 use dropjump_fmu::ffi::fmi3::*;
 use std::ffi::{c_char, c_void, CStr, CString};
 use std::ptr::{null, null_mut};
-use std::sync::Mutex;
+use std::sync::{Arc, Mutex};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Iface {
@@ -35,8 +35,8 @@ pub struct Book3 {
     pub entries: Mutex<Vec<Entry>>,
 }
 
-pub fn new_book3() -> Box<Book3> {
-    Box::new(Book3 {
+pub fn new_book3() -> Arc<Book3> {
+    Arc::new(Book3 {
         entries: Mutex::new(Vec::new()),
     })
 }
@@ -106,7 +106,8 @@ pub struct Fmu3 {
     pub c: Fmi3Instance,
     pub which: Which,
     pub iface: Iface,
-    pub book: Box<Book3>,
+    /// Shared, not boxed, as `Fmu`'s (the FMU holds a pointer into it).
+    pub book: Arc<Book3>,
     pub time: f64,
 }
 
@@ -357,6 +358,12 @@ impl CoSimFmu for Fmu3 {
 
     fn new_cs(which: Which) -> Fmu3 {
         Fmu3::new(which, Iface::Cs)
+    }
+    fn reals_bits(&self) -> Option<Vec<u64>> {
+        Fmu3::reals_bits(self)
+    }
+    fn step_status(&mut self, h: f64) -> i32 {
+        self.step(h)
     }
     fn init(&mut self) {
         Fmu3::init(self)

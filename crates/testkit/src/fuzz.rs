@@ -10,18 +10,29 @@
 
 use crate::*;
 use dropjump_fmu::ffi::fmi2::*;
+use std::cell::Cell;
 use std::collections::BTreeSet;
-use std::sync::atomic::{AtomicBool, Ordering};
 
-static PANICKED: AtomicBool = AtomicBool::new(false);
+thread_local! {
+    /// A panic happened on this thread (the FMU runs a call on its caller's thread).
+    static PANICKED: Cell<bool> = const { Cell::new(false) };
+}
 
 /// Records every panic, also those the FMU catches at its C ABI, so none goes unnoticed.
 pub fn install_panic_hook() {
     let default = std::panic::take_hook();
     std::panic::set_hook(Box::new(move |info| {
-        PANICKED.store(true, Ordering::SeqCst);
+        PANICKED.with(|p| p.set(true));
         default(info);
     }));
+}
+
+/// Err if a panic happened since the last check (also one the FMU caught at its C ABI).
+pub(crate) fn check_panics(op: u8) -> Result<(), String> {
+    if PANICKED.with(|p| p.replace(false)) {
+        return Err(format!("op {op}: a panic"));
+    }
+    Ok(())
 }
 
 /// Values the decoder prefers: edges of every kind, and the models' own scales.
@@ -76,7 +87,7 @@ const STEPS: [f64; 12] = [
 ];
 
 /// A value's kind: NaN, ±infinite, zero, negative, tiny, huge, ordinary.
-fn kind_of(x: f64) -> u32 {
+pub(crate) fn kind_of(x: f64) -> u32 {
     match x {
         x if x.is_nan() => 0,
         x if x.is_infinite() => 1,
@@ -88,24 +99,28 @@ fn kind_of(x: f64) -> u32 {
     }
 }
 
-struct Bytes<'a> {
+/// The input, read a byte at a time (zeros past its end).
+pub(crate) struct Bytes<'a> {
     data: &'a [u8],
     at: usize,
 }
 
-impl Bytes<'_> {
-    fn u8(&mut self) -> Option<u8> {
+impl<'a> Bytes<'a> {
+    pub(crate) fn new(data: &'a [u8]) -> Self {
+        Bytes { data, at: 0 }
+    }
+    pub(crate) fn u8(&mut self) -> Option<u8> {
         let b = *self.data.get(self.at)?;
         self.at += 1;
         Some(b)
     }
-    fn byte(&mut self) -> u8 {
+    pub(crate) fn byte(&mut self) -> u8 {
         self.u8().unwrap_or(0)
     }
-    fn u32(&mut self) -> u32 {
+    pub(crate) fn u32(&mut self) -> u32 {
         u32::from_le_bytes([self.byte(), self.byte(), self.byte(), self.byte()])
     }
-    fn f64(&mut self) -> f64 {
+    pub(crate) fn f64(&mut self) -> f64 {
         let sel = self.byte();
         match sel {
             0..=127 => INTERESTING[sel as usize % INTERESTING.len()],
@@ -119,7 +134,7 @@ impl Bytes<'_> {
             _ => f64::from_le_bytes(std::array::from_fn(|_| self.byte())),
         }
     }
-    fn step(&mut self) -> f64 {
+    pub(crate) fn step(&mut self) -> f64 {
         let sel = self.byte();
         if sel < 240 {
             STEPS[sel as usize % STEPS.len()]
@@ -127,7 +142,7 @@ impl Bytes<'_> {
             self.f64()
         }
     }
-    fn done(&self) -> bool {
+    pub(crate) fn done(&self) -> bool {
         self.at >= self.data.len()
     }
 }
@@ -148,19 +163,104 @@ struct Slot {
 /// that reach new ones.
 pub type Coverage = BTreeSet<(u8, u8, i32, bool, u32)>;
 
-/// Runs one input. Err describes the first broken property.
+/// Which FMI 2.0 instances an input makes: both interface types (what `examples/fuzz_calls.rs`
+/// and the committed corpus in fuzz/corpus use), or only co-simulation or only model
+/// exchange (the cargo-fuzz targets fmi2_cs and fmi2_me, which also call stale and made-up
+/// handles).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Mode {
+    Mixed,
+    Cs,
+    Me,
+}
+
+/// Runs one input with both interface types ([`Mode::Mixed`]). Err describes the first
+/// broken property.
 pub fn run(data: &[u8], coverage: &mut Coverage) -> Result<(), String> {
+    run_mode(data, coverage, Mode::Mixed)
+}
+
+/// How many calls an input makes of a stale or made-up handle: each is refused with an error
+/// and nothing is read behind it (FMU states of live instances are passed along).
+pub(crate) const STALE_OPS: u8 = 10;
+
+fn stale_call2(b: &mut Bytes, bad: Fmi2Component, states: &[Fmi2FmuState]) -> Result<(), String> {
+    let op = b.byte() % STALE_OPS;
+    let vr = [b.byte() as u32 % 40];
+    let mut x = [0.0f64];
+    let mut st: Fmi2FmuState = states.first().copied().unwrap_or(std::ptr::null_mut());
+    let mut size = 0usize;
+    let status = unsafe {
+        match op {
+            0 => fmi2GetReal(bad, vr.as_ptr(), 1, x.as_mut_ptr()),
+            1 => fmi2SetReal(bad, vr.as_ptr(), 1, x.as_ptr()),
+            2 => fmi2DoStep(bad, 0.0, 1e-3, 1),
+            3 => fmi2EnterInitializationMode(bad),
+            4 => fmi2Reset(bad),
+            5 => fmi2GetFMUstate(bad, &mut st),
+            6 => fmi2SetFMUstate(bad, st),
+            7 => fmi2SerializedFMUstateSize(bad, st, &mut size),
+            8 => fmi2SetTime(bad, 0.5),
+            _ => {
+                // Nothing to return, nothing to free: the handle stays refused after it.
+                fmi2FreeInstance(bad);
+                fmi2Terminate(bad)
+            }
+        }
+    };
+    if status != ERROR {
+        return Err(format!("stale handle {bad:?}: call {op} returned {status}"));
+    }
+    Ok(())
+}
+
+/// A handle no instance has: stale (freed), made up, or an FMI 3.0 instance's.
+fn bad_handle(b: &mut Bytes, freed: &[usize], fmi3: &mut Option<crate::fmi3::Fmu3>) -> usize {
+    match b.byte() % 4 {
+        0 | 1 if !freed.is_empty() => freed[b.byte() as usize % freed.len()],
+        2 => {
+            let f = fmi3
+                .get_or_insert_with(|| crate::fmi3::Fmu3::new(Which::Mtu, crate::fmi3::Iface::Cs));
+            f.c as usize
+        }
+        _ => {
+            // (generation << 32) | (slot + 1), as the registry makes them, or anything.
+            let lo = b.u32() as usize;
+            let hi = b.byte() as usize;
+            (hi << 32) | lo
+        }
+    }
+}
+
+/// Runs one input. Err describes the first broken property.
+pub fn run_mode(data: &[u8], coverage: &mut Coverage, mode: Mode) -> Result<(), String> {
     let mut b = Bytes { data, at: 0 };
+    let mut freed: Vec<usize> = Vec::new();
+    let mut fmi3_instance: Option<crate::fmi3::Fmu3> = None;
     let mut slots: Vec<Option<Slot>> = (0..4).map(|_| None).collect();
     let mut states: Vec<Fmi2FmuState> = Vec::new();
     let mut n_calls = 0;
     let result = (|| {
         while !b.done() && n_calls < 2000 {
             n_calls += 1;
-            let op = b.byte() % 25;
+            let op = b.byte() % if mode == Mode::Mixed { 25 } else { 26 };
             let k = b.byte() as usize % slots.len();
+            if op == 25 {
+                let mut bad = bad_handle(&mut b, &freed, &mut fmi3_instance);
+                if slots.iter().flatten().any(|s| s.f.c as usize == bad) {
+                    bad = 0; // made up, but live: NULL instead
+                }
+                stale_call2(&mut b, bad as Fmi2Component, &states)?;
+                check_panics(op)?;
+                coverage.insert((9, op, ERROR, false, 0));
+                continue;
+            }
             if op == 1 && slots[k].is_some() {
-                slots[k] = None;
+                if let Some(s) = slots[k].take() {
+                    if freed.len() < 8 {
+                        freed.push(s.f.c as usize);
+                    }
+                }
                 continue;
             }
             if slots[k].is_none() || op == 0 {
@@ -173,8 +273,17 @@ pub fn run(data: &[u8], coverage: &mut Coverage) -> Result<(), String> {
                     }
                 }
                 // A quarter of the instances for model exchange.
-                let me = b.byte().is_multiple_of(4);
+                let me = match mode {
+                    Mode::Mixed => b.byte().is_multiple_of(4),
+                    Mode::Cs => false,
+                    Mode::Me => true,
+                };
                 let f = Fmu::new_of_type(which, if me { 0 } else { 1 });
+                if let Some(old) = slots[k].take() {
+                    if freed.len() < 8 {
+                        freed.push(old.f.c as usize);
+                    }
+                }
                 slots[k] = Some(Slot {
                     vrs: which.real_vrs(),
                     f,
@@ -198,6 +307,9 @@ pub fn run(data: &[u8], coverage: &mut Coverage) -> Result<(), String> {
             };
             let n = (b.byte() % 4) as usize;
             let mut detail = 0u32;
+            // What a refusal must leave as it was (calls that only set or read values).
+            let before = REFUSAL_KEEPS.contains(&op).then(|| f.observe());
+            f.clear_log();
             let status = unsafe {
                 match op {
                     2 => fmi2SetupExperiment(
@@ -398,6 +510,15 @@ pub fn run(data: &[u8], coverage: &mut Coverage) -> Result<(), String> {
             if !(0..=4).contains(&status) {
                 return Err(format!("op {op} returned status {status}"));
             }
+            if let (Some(before), ERROR) = (before, status) {
+                let after = f.observe();
+                if before != after {
+                    return Err(format!(
+                        "op {op} was refused and changed the instance: {:?}",
+                        f.log()
+                    ));
+                }
+            }
             if slot.me && status <= WARNING {
                 match op {
                     4 => slot.initialized = true,
@@ -422,15 +543,17 @@ pub fn run(data: &[u8], coverage: &mut Coverage) -> Result<(), String> {
     result
 }
 
+/// The FMI 2.0 calls (by op) whose refusal must leave the instance unchanged: sets and gets
+/// of values and derivatives, the state setter, the experiment and the logging categories.
+const REFUSAL_KEEPS: [u8; 9] = [2, 5, 6, 7, 8, 9, 10, 14, 19];
+
 /// The properties after one call; Ok(true) if the instance is past initialization.
 /// `model_exchange`: Some(whether initialized) for a model-exchange instance.
 fn check(f: &mut Fmu, op: u8, status: i32, model_exchange: Option<bool>) -> Result<bool, String> {
     if let Some(format) = f.bad_format() {
         return Err(format!("logger called with format {format:?}"));
     }
-    if PANICKED.swap(false, Ordering::SeqCst) {
-        return Err(format!("op {op}: a panic"));
-    }
+    check_panics(op)?;
     let log = f.log();
     if let Some((_, _, m)) = log.iter().find(|(_, _, m)| m.contains("caught panic")) {
         return Err(format!("op {op}: a panic inside the FMU: {m}"));

@@ -15,6 +15,8 @@ pub mod cases;
 mod fmi2;
 pub mod fmi3;
 pub mod fuzz;
+pub mod fuzz3;
+pub mod fuzz_state;
 pub mod logger;
 pub mod me;
 pub mod state_checks;

@@ -22,6 +22,10 @@ pub trait CoSimFmu: Sized {
     fn init(&mut self);
     /// The sine input of `common` at the instance's time, then one step; every Real after it.
     fn run_sine(&mut self, steps: usize, h: f64) -> Vec<Vec<u64>>;
+    /// Every Real variable, as bits (None where the get is refused).
+    fn reals_bits(&self) -> Option<Vec<u64>>;
+    /// One step of `h` from the instance's time as the test keeps it: the status.
+    fn step_status(&mut self, h: f64) -> i32;
     /// The instance's time, as the test keeps it.
     fn time(&self) -> f64;
     fn time_mut(&mut self) -> &mut f64;
