@@ -42,3 +42,53 @@ fn a_state_whose_configuration_fields_no_instance_writes_is_refused() {
         f.assert_logged(&["configuration"]);
     }
 }
+
+/// Where a model's `initialized` flag is in its serialized state: among the flags that end
+/// the payload, before the 8-byte checksum (the models' `fields`).
+fn initialized_flag(which: Which, blob: &[u8]) -> usize {
+    let flags_after = match which {
+        Which::Mtu => 7, // initialized, then 6 more flags
+        Which::Leg => 4, // virtual work, initialized, then 3 more
+    };
+    blob.len() - 8 - flags_after
+}
+
+/// fmu_state, crash-69499ac5…: a FootShank state from step mode whose model flag
+/// `initialized` was cleared (checksum redone) was accepted, and the state read back was not
+/// the one given (θ1 and ω1 followed the start values). A state whose model is not
+/// initialized in a phase after initialization, or initialized before it, is refused, for
+/// both models and both standards' calls.
+#[test]
+fn a_state_whose_model_disagrees_with_its_phase_is_refused() {
+    for which in BOTH {
+        let mut f = Fmu::new(which);
+        let (_, st) = f.get_state();
+        let before = f.serialize(st).unwrap();
+        f.free_state(st);
+        f.init();
+        f.run_sine(3, 1e-3);
+        let (_, st) = f.get_state();
+        let after = f.serialize(st).unwrap();
+        f.free_state(st);
+        for (blob, from, to) in [(&before, 0, 1), (&after, 1, 0)] {
+            let at = initialized_flag(which, blob);
+            assert_eq!(
+                blob[at], from,
+                "{which:?}: the flag is where the layout puts it"
+            );
+            let (s, ok) = f.deserialize(blob);
+            assert_eq!(s, OK);
+            f.free_state(ok);
+            let mut bad = blob.clone();
+            bad[at] = to;
+            reseal(&mut bad);
+            f.clear_log();
+            let (s, st) = f.deserialize(&bad);
+            assert_eq!(s, ERROR, "{which:?}: initialized = {to}");
+            assert!(st.is_null());
+            f.assert_logged(&["the serialized FMU state holds"]);
+            let g = dropjump_testkit::fmi3::Fmu3::new(which, dropjump_testkit::fmi3::Iface::Cs);
+            assert_eq!(g.deserialize(&bad).0, ERROR, "{which:?}: FMI 3.0");
+        }
+    }
+}

@@ -743,6 +743,10 @@ impl Model for FootShank {
         Ok(EventOutcome::default())
     }
 
+    fn initialized(&self) -> bool {
+        self.initialized
+    }
+
     fn write_state(&self, w: &mut state::Writer) {
         self.clone().fields(w).expect("writing a state cannot fail");
     }

@@ -832,6 +832,10 @@ impl Model for MusculotendonUnit {
         x.copy_from_slice(&[1.0, 1.0, p.max_isometric_force * p.optimal_fiber_length]);
     }
 
+    fn initialized(&self) -> bool {
+        self.initialized
+    }
+
     fn write_state(&self, w: &mut state::Writer) {
         let mut copy = self.clone();
         // A state holds its configuration solved and a length jump's work booked, as a read

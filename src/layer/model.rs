@@ -105,6 +105,9 @@ pub trait Model: Clone + Send + 'static {
 
     fn write_state(&self, out: &mut state::Writer);
     fn read_state(&mut self, input: &mut state::Reader) -> Result<(), String>;
+    /// Whether the model has left initialization (its `exit_initialization` succeeded): a
+    /// deserialized state must agree with the instance's phase it holds.
+    fn initialized(&self) -> bool;
     /// The first Real output or local that is not finite, as "name = value". The layer checks
     /// it where a model's own calls do not (exiting initialization, deserializing). The
     /// default reads each one through `get_real`; a model may answer faster.

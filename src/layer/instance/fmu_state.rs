@@ -133,6 +133,19 @@ impl<M: Model> FmuStates for Instance<M> {
             let mut model = M::new();
             model.read_state(&mut r)?;
             r.end()?;
+            // Past initialization exactly in the phases after it (an instance in Error may
+            // have failed in either).
+            let past = !matches!(phase, Phase::Instantiated | Phase::InitializationMode);
+            if phase != Phase::Error && model.initialized() != past {
+                return Err(format!(
+                    "the serialized FMU state holds a {} model in {phase:?}",
+                    if past {
+                        "not initialized"
+                    } else {
+                        "initialized"
+                    }
+                ));
+            }
             if !matches!(phase, Phase::Instantiated | Phase::InitializationMode) {
                 if let Some(bad) = model.non_finite_output() {
                     return Err(format!("the serialized FMU state gives {bad}"));
