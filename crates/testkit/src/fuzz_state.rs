@@ -109,14 +109,37 @@ fn run_with<F: CoSimFmu>(flags: u8, rest: &[u8]) -> Result<bool, String> {
 fn accepted<F: CoSimFmu>(f: &mut F, st: FmuState, blob: &[u8]) -> Result<(), String> {
     match f.serialize(st) {
         Ok(again) if again == blob => {}
-        Ok(_) => return Err("an accepted state serializes to other bytes".into()),
+        Ok(again) => {
+            let diff: Vec<String> = (0..blob.len().max(again.len()))
+                .filter(|&i| blob.get(i) != again.get(i))
+                .take(12)
+                .map(|i| format!("{i}: {:02x?} -> {:02x?}", blob.get(i), again.get(i)))
+                .collect();
+            return Err(format!(
+                "an accepted state ({} bytes) serializes to other bytes: {}",
+                blob.len(),
+                diff.join(", ")
+            ));
+        }
         Err(s) => return Err(format!("an accepted state does not serialize: {s}")),
     }
+    let before = f.snapshot_bytes();
+    let logged = f.log().len();
     let s = f.set_state(st);
     check_panics(14)?;
     if s > WARNING {
-        // Refused (another model's state is refused at deserialization already).
-        return Err(format!("set of an accepted state: {s}: {:?}", f.log()));
+        // Refused: a state of the other interface type, or of a phase this instance's
+        // interface has not. Said, and harmless.
+        if s != ERROR || !f.log()[logged..].iter().any(|(s, _, _)| *s == ERROR) {
+            return Err(format!("set of an accepted state: {s}: {:?}", f.log()));
+        }
+        if f.snapshot_bytes() != before {
+            return Err("a refused set of a state changed the instance".into());
+        }
+        return match f.free_state(st) {
+            OK => Ok(()),
+            s => Err(format!("free of a deserialized state: {s}")),
+        };
     }
     if let Some(bits) = f.reals_bits() {
         if let Some(x) = bits
