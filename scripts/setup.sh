@@ -36,3 +36,19 @@ if [ ! -x .venv/bin/python ] || ! cmp -s tests/python/requirements.txt .venv/req
   .venv/bin/pip install -q --disable-pip-version-check -r tests/python/requirements.txt
   cp tests/python/requirements.txt .venv/requirements.txt
 fi
+# --- Fuzzing, Miri and ThreadSanitizer (issue 21; scripts/nightly_checks.sh) -----------------
+# The nightly toolchain with miri and rust-src (Miri's and -Zbuild-std's standard library), and
+# cargo-fuzz from crates.io. Where nightly cannot be installed, say so: test.sh then skips
+# those checks and says so too.
+if ! rustup run nightly rustc --version >/dev/null 2>&1; then
+  rustup toolchain install nightly --profile minimal -c miri,rust-src >/dev/null 2>&1 \
+    || echo "setup.sh: the nightly toolchain cannot be installed here" >&2
+fi
+if rustup run nightly rustc --version >/dev/null 2>&1; then
+  installed=$(rustup component list --toolchain nightly --installed)
+  for c in miri rust-src; do
+    grep -q "^$c" <<<"$installed" || rustup component add --toolchain nightly "$c"
+  done
+  command -v cargo-fuzz >/dev/null || cargo +nightly install -q cargo-fuzz --locked --version 0.13.2
+fi
+# --- end of issue 21's block -------------------------------------------------------------------

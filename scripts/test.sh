@@ -18,3 +18,12 @@ cargo test --release
 python3 scripts/doc_commands.py
 cargo run --release -q --example fuzz_calls -- --seconds "${FUZZ_SECONDS:-60}"
 bash scripts/memcheck.sh "${MEMCHECK_CYCLES:-10000}" "${MEMCHECK_STEPS:-1000000}"
+# --- Fuzzing, Miri and ThreadSanitizer (issue 21) ---------------------------------------------
+# Each cargo-fuzz target for NIGHTLY_FUZZ_SECONDS (30) under AddressSanitizer, the Miri subset,
+# the ThreadSanitizer run of the many-instances tests (about 10 min; see fuzz/README.md).
+if cargo +nightly --version >/dev/null 2>&1 && command -v cargo-fuzz >/dev/null; then
+  bash scripts/nightly_checks.sh
+else
+  echo "test.sh: no nightly toolchain or cargo-fuzz: fuzz targets, Miri and TSan skipped" >&2
+fi
+# --- end of issue 21's block -------------------------------------------------------------------
