@@ -22,17 +22,17 @@ if [ "$only" = all ] || [ "$only" = fuzz ]; then
     mkdir -p "fuzz/artifacts/$t"
     stamp "fuzzing $t for ${secs}s"
     # The committed inputs first (each must pass), then new ones into the scratch folder.
-    (cd fuzz && cargo +nightly fuzz run -O -s address "$t" "$scratch" "corpus/$t" \
-      $( [ -d "regressions/$t" ] && echo "regressions/$t" ) -- \
-      -max_total_time="$secs" -dict="dict/$dict.dict" -rss_limit_mb=4096 \
-      -artifact_prefix="artifacts/$t/" -print_final_stats=1 2>&1 | tail -n 25 \
-      | grep -E '^(#|stat::|INFO: .*corpus|==|SUMMARY|Done)' | tail -n 8) \
-      || { echo "nightly_checks: $t found a failure: see fuzz/artifacts/$t/" >&2; exit 1; }
-    rm -rf "$scratch"
-    if ls "fuzz/artifacts/$t"/crash-* "fuzz/artifacts/$t"/oom-* >/dev/null 2>&1; then
-      echo "nightly_checks: $t left a finding in fuzz/artifacts/$t/" >&2
+    log=fuzz/artifacts/$t/last-run.log
+    regressions=(); [ -d "fuzz/regressions/$t" ] && regressions=("regressions/$t")
+    if ! (cd fuzz && cargo +nightly fuzz run -O -s address "$t" "$scratch" "corpus/$t" \
+      "${regressions[@]}" -- -max_total_time="$secs" -dict="dict/$dict.dict" \
+      -rss_limit_mb=4096 -artifact_prefix="artifacts/$t/" -print_final_stats=1) >"$log" 2>&1; then
+      tail -n 40 "$log"
+      echo "nightly_checks: $t found a failure: see fuzz/artifacts/$t/" >&2
       exit 1
     fi
+    grep -E '^#[0-9]+ +DONE|^stat::number_of_executed_units' "$log" || true
+    rm -rf "$scratch"
   done
 fi
 
