@@ -55,11 +55,14 @@ if [ "$only" = all ] || [ "$only" = miri ]; then
 fi
 
 # ThreadSanitizer: a standard library built with it too (-Zbuild-std), its own target folder.
+# The library's thread tests, built as dropjump-testkit's (its Cargo.toml says why): about
+# 2 min cold instead of 9 with the library's dev-dependencies.
 if [ "$only" = all ] || [ "$only" = tsan ]; then
   stamp "ThreadSanitizer: many_instances, fmi3_many_instances, concurrent_calls, thread_states"
   RUSTFLAGS="-Zsanitizer=thread" TSAN_OPTIONS="halt_on_error=1" \
     cargo +nightly test -q -Zbuild-std --target x86_64-unknown-linux-gnu \
-    --target-dir target/tsan --release -p dropjump-fmu \
-    --test many_instances --test fmi3_many_instances --test concurrent_calls --test thread_states
+    --target-dir target/tsan --release -p dropjump-testkit \
+    --test tsan_many_instances --test tsan_fmi3_many_instances \
+    --test tsan_concurrent_calls --test tsan_thread_states
 fi
 stamp done
