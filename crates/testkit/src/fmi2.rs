@@ -11,7 +11,9 @@ use dropjump_fmu::layer::model::Model;
 use dropjump_fmu::layer::variables::{Causality, Kind, ModelInfo, Variable};
 use std::ffi::{c_char, c_int, c_uint, c_void, CStr, CString};
 use std::ptr::{null, null_mut};
-use std::sync::Mutex;
+use std::sync::{Arc, Mutex};
+
+pub use crate::logger::{variadic_logger, Routed, Sink, VariadicLogger};
 
 pub const OK: i32 = 0;
 pub const WARNING: i32 = 1;
@@ -95,7 +97,11 @@ impl Which {
 /// One logged message: status, category, message.
 pub type Entry = (i32, String, String);
 
+/// An instance's log, and its environment for the variadic logger (which finds the sink
+/// `record` as its first field: see `crate::logger`).
+#[repr(C)]
 pub struct LogBook {
+    sink: Sink,
     entries: Mutex<Vec<Entry>>,
     /// Set when the FMU called the logger with a format other than "%s".
     bad_format: Mutex<Option<String>>,
@@ -107,10 +113,8 @@ impl LogBook {
     }
 }
 
-// The FMU always calls the (variadic) logger as logger(env, name, status, category, "%s", msg).
-// Rust cannot define a variadic function on stable, so this one takes the one string argument
-// by name; on the C ABIs this library supports (x86-64 SysV, AArch64 Linux) a variadic call
-// passes its sixth argument exactly where a non-variadic callee reads it.
+// The sink of every LogBook: the variadic logger formatted the message; the format the FMU
+// gave is checked to be "%s".
 unsafe extern "C" fn record(
     env: *mut c_void,
     _name: *const c_char,
@@ -131,45 +135,41 @@ unsafe extern "C" fn record(
     if format != "%s" {
         *book.bad_format.lock().unwrap() = Some(format.clone());
     }
-    let message = if format == "%s" { s(message) } else { format };
+    let message = if message.is_null() {
+        format
+    } else {
+        s(message)
+    };
     book.entries
         .lock()
         .unwrap()
         .push((status, s(category), message));
 }
 
+/// Callbacks whose logger records into `book` (NULL: no log kept).
 pub fn callbacks(book: *const LogBook) -> CallbackFunctions {
-    type Recorder = unsafe extern "C" fn(
-        *mut c_void,
-        *const c_char,
-        c_int,
-        *const c_char,
-        *const c_char,
-        *const c_char,
-    );
-    let mut cb = CallbackFunctions {
-        logger: None,
+    CallbackFunctions {
+        logger: Some(variadic_logger()),
         allocate_memory: None,
         free_memory: None,
         step_finished: None,
         component_environment: book as *mut c_void,
-    };
-    // SAFETY: see `record`: a non-variadic callee of the one argument the FMU passes.
-    cb.logger =
-        Some(unsafe { std::mem::transmute::<Recorder, VariadicLogger>(record as Recorder) });
-    cb
+    }
 }
 
 /// An FMU instance with its own log.
 pub struct Fmu {
     pub c: Fmi2Component,
     pub which: Which,
-    pub book: Box<LogBook>,
+    /// Shared, not boxed: the FMU holds a pointer into it, which moving a `Box` (a unique
+    /// owner) would invalidate under Miri's aliasing rules.
+    pub book: Arc<LogBook>,
     pub time: f64,
 }
 
-pub fn new_book() -> Box<LogBook> {
-    Box::new(LogBook {
+pub fn new_book() -> Arc<LogBook> {
+    Arc::new(LogBook {
+        sink: record,
         entries: Mutex::new(Vec::new()),
         bad_format: Mutex::new(None),
     })
@@ -403,6 +403,12 @@ impl CoSimFmu for Fmu {
     fn new_cs(which: Which) -> Fmu {
         Fmu::new(which)
     }
+    fn reals_bits(&self) -> Option<Vec<u64>> {
+        Fmu::reals_bits(self)
+    }
+    fn step_status(&mut self, h: f64) -> i32 {
+        self.do_step(h)
+    }
     fn init(&mut self) {
         Fmu::init(self)
     }
@@ -462,10 +468,6 @@ pub fn payload_offset(which: Which) -> usize {
     let info = which.info();
     6 + 2 + 2 + info.identifier.len() + 2 + info.guid.len() + 4
 }
-
-/// The FMI 2.0 logger's type: variadic, with the format "%s" and the message after it.
-pub type VariadicLogger =
-    unsafe extern "C" fn(*mut c_void, *const c_char, i32, *const c_char, *const c_char, ...);
 
 /// A tiny deterministic PRNG (xorshift64*), so tests need no crate for randomness.
 #[derive(Clone)]

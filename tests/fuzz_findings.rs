@@ -1,0 +1,94 @@
+//! What the cargo-fuzz targets found (fuzz/README.md), each as the property it broke, stated
+//! directly; the inputs themselves are in fuzz/regressions/<target>/ (tests/fuzz_corpus.rs).
+
+use dropjump_testkit::*;
+
+/// fmu_state, crash-172eea58…: a MusculotendonUnit state from before initialization with 8
+/// bytes of its payload zeroed and the checksum redone was accepted, its configuration fields
+/// (λ_SE, SE exponential: NaN before initialization) silently dropped, so the state read back
+/// was not the one given. Such a state is refused; the state as written is still accepted.
+#[test]
+fn a_state_whose_configuration_fields_no_instance_writes_is_refused() {
+    let f = Fmu::new(Which::Mtu);
+    let (s, st) = f.get_state();
+    assert_eq!(s, OK);
+    let blob = f.serialize(st).unwrap();
+    f.free_state(st);
+    // The two NaNs of the configuration, before the checksum (the last 8 bytes).
+    let nan = f64::NAN.to_le_bytes();
+    let end = blob.len() - 8;
+    let at = (payload_offset(Which::Mtu)..end - 8)
+        .rev()
+        .find(|&i| blob[i..i + 8] == nan && blob[i - 8..i] == nan)
+        .expect("the configuration's NaNs")
+        - 8;
+    let (s, ok) = f.deserialize(&blob);
+    assert_eq!(s, OK, "the state as written");
+    f.free_state(ok);
+    for edit in [
+        [0.0, f64::NAN],
+        [f64::NAN, 1.0],
+        [0.5, 2.0],
+        [-f64::NAN, -f64::NAN],
+    ] {
+        let mut bad = blob.clone();
+        bad[at..at + 8].copy_from_slice(&edit[0].to_le_bytes());
+        bad[at + 8..at + 16].copy_from_slice(&edit[1].to_le_bytes());
+        reseal(&mut bad);
+        f.clear_log();
+        let (s, st) = f.deserialize(&bad);
+        assert_eq!(s, ERROR, "{edit:?} before initialization");
+        assert!(st.is_null());
+        f.assert_logged(&["configuration"]);
+    }
+}
+
+/// Where a model's `initialized` flag is in its serialized state: among the flags that end
+/// the payload, before the 8-byte checksum (the models' `fields`).
+fn initialized_flag(which: Which, blob: &[u8]) -> usize {
+    let flags_after = match which {
+        Which::Mtu => 7, // initialized, then 6 more flags
+        Which::Leg => 4, // virtual work, initialized, then 3 more
+    };
+    blob.len() - 8 - flags_after
+}
+
+/// fmu_state, crash-69499ac5…: a FootShank state from step mode whose model flag
+/// `initialized` was cleared (checksum redone) was accepted, and the state read back was not
+/// the one given (θ1 and ω1 followed the start values). A state whose model is not
+/// initialized in a phase after initialization, or initialized before it, is refused, for
+/// both models and both standards' calls.
+#[test]
+fn a_state_whose_model_disagrees_with_its_phase_is_refused() {
+    for which in BOTH {
+        let mut f = Fmu::new(which);
+        let (_, st) = f.get_state();
+        let before = f.serialize(st).unwrap();
+        f.free_state(st);
+        f.init();
+        f.run_sine(3, 1e-3);
+        let (_, st) = f.get_state();
+        let after = f.serialize(st).unwrap();
+        f.free_state(st);
+        for (blob, from, to) in [(&before, 0, 1), (&after, 1, 0)] {
+            let at = initialized_flag(which, blob);
+            assert_eq!(
+                blob[at], from,
+                "{which:?}: the flag is where the layout puts it"
+            );
+            let (s, ok) = f.deserialize(blob);
+            assert_eq!(s, OK);
+            f.free_state(ok);
+            let mut bad = blob.clone();
+            bad[at] = to;
+            reseal(&mut bad);
+            f.clear_log();
+            let (s, st) = f.deserialize(&bad);
+            assert_eq!(s, ERROR, "{which:?}: initialized = {to}");
+            assert!(st.is_null());
+            f.assert_logged(&["the serialized FMU state holds"]);
+            let g = dropjump_testkit::fmi3::Fmu3::new(which, dropjump_testkit::fmi3::Iface::Cs);
+            assert_eq!(g.deserialize(&bad).0, ERROR, "{which:?}: FMI 3.0");
+        }
+    }
+}
