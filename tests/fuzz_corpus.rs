@@ -85,7 +85,7 @@ fn fmi2_me_corpus_replays_cleanly() {
 fn fmi3_cs_corpus_replays_cleanly() {
     let mut coverage = Coverage::new();
     let n = replay("fmi3_cs", |d| run3(d, &mut coverage, Iface::Cs));
-    assert!(n >= 4, "only {n} inputs for fmi3_cs");
+    assert!(n >= 5, "only {n} inputs for fmi3_cs");
     assert_steps(&coverage, &[10, 11, 12], "fmi3_cs");
 }
 
@@ -93,7 +93,7 @@ fn fmi3_cs_corpus_replays_cleanly() {
 fn fmi3_me_corpus_replays_cleanly() {
     let mut coverage = Coverage::new();
     let n = replay("fmi3_me", |d| run3(d, &mut coverage, Iface::Me));
-    assert!(n >= 2, "only {n} inputs for fmi3_me");
+    assert!(n >= 5, "only {n} inputs for fmi3_me");
     assert_steps(&coverage, &[23], "fmi3_me");
 }
 
