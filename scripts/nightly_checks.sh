@@ -31,7 +31,7 @@ if [ "$only" = all ] || [ "$only" = fuzz ]; then
       echo "nightly_checks: $t found a failure: see fuzz/artifacts/$t/" >&2
       exit 1
     fi
-    grep -E '^#[0-9]+ +DONE|^stat::number_of_executed_units' "$log" || true
+    grep -E '^#[0-9]+[[:space:]]+DONE|^stat::number_of_executed_units' "$log" || true
     rm -rf "$scratch"
   done
 fi
