@@ -8,7 +8,7 @@ impl<M: Model> Instance<M> {
     /// integrates (`integrating`), else Error.
     #[cold]
     #[inline(never)]
-    fn report_outside(&mut self, call: Call, why: &str) -> Status {
+    pub(super) fn report_outside(&mut self, call: Call, why: &str) -> Status {
         let status = if self.integrating() {
             Status::Discard
         } else {

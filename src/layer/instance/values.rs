@@ -17,6 +17,16 @@ pub(super) fn errors<M, T>(_: &M, _: u32, _: T) -> Status {
     Status::Error
 }
 
+/// The answer to a Real input `m` refused: Discard while a model-exchange master integrates
+/// and the value lies inside its declared range (`Instance::integrating`), else Error.
+fn input_refusal<M: Model>(integrating: bool, m: &M, r: u32, x: f64) -> Status {
+    if integrating && m.refusal_is_out_of_domain(r, x) {
+        Status::Discard
+    } else {
+        Status::Error
+    }
+}
+
 impl<M: Model> Instance<M> {
     /// Sets values one by one after checking all of them, so a refused call changes nothing.
     /// `status_of` answers a value the model refuses.
@@ -104,23 +114,6 @@ impl<M: Model> Instance<M> {
         })
     }
 
-    /// A non-finite value set in model exchange: a master's mistake, not an integrator's trial.
-    #[cold]
-    #[inline(never)]
-    fn refuse_non_finite_input(&mut self, vr: &[u32], values: &[f64], i: usize) -> Status {
-        const C: Call = Call::SetReal;
-        self.answer(|this| {
-            this.allow(C)?;
-            this.check_lengths(C, vr.len(), values.len())?;
-            let v = this.lookup(C, vr[i], Kind::Real)?;
-            let name = v.name;
-            Err(this.refuse_with(
-                C,
-                format_args!("{name} = {} is not finite; nothing is set", values[i]),
-            ))
-        })
-    }
-
     #[cold]
     #[inline(never)]
     fn refuse_non_finite(&mut self, vr: &[u32], out: &[f64]) -> Status {
@@ -191,7 +184,8 @@ impl<M: Model> Instance<M> {
                 if !(states && info.states.contains(&r)) {
                     this.check_settable(C, v)?;
                 }
-                if !x.is_finite() && (states || this.integrating()) {
+                // While the master integrates a NaN is its mistake, not its integrator's trial.
+                if states && !x.is_finite() {
                     return Err(this.refuse_with(
                         C,
                         format_args!("{} = {x} is not finite; nothing is set", v.name),
@@ -211,11 +205,7 @@ impl<M: Model> Instance<M> {
                     None => candidate.set_real(r, x),
                 };
                 if let Err(why) = set {
-                    let status = if integrating && candidate.refusal_is_out_of_domain(r, x) {
-                        Status::Discard
-                    } else {
-                        Status::Error
-                    };
+                    let status = input_refusal(integrating, &candidate, r, x);
                     return Err(this.report(status, C, &why));
                 }
             }
@@ -228,12 +218,7 @@ impl<M: Model> Instance<M> {
                     }
                 }
                 if let Err(why) = candidate.set_continuous_states(&all) {
-                    let status = if integrating {
-                        Status::Discard
-                    } else {
-                        Status::Error
-                    };
-                    return Err(this.report(status, C, &format!("{why}; the state is kept")));
+                    return Err(this.report_outside(C, &format!("{why}; the state is kept")));
                 }
             }
             this.model = candidate;
@@ -280,31 +265,25 @@ impl<M: Model> Values for Instance<M> {
     }
 
     fn set_real(&mut self, vr: &[u32], values: &[f64]) -> Status {
+        // In Continuous-Time Mode a call naming a state, or carrying a NaN, goes the way that
+        // refuses a NaN before the model sees it.
         if self.names_input_derivative(vr)
             || (self.phase == Phase::ContinuousTimeMode
-                && vr.iter().any(|r| M::info().states.contains(r)))
+                && vr
+                    .iter()
+                    .zip(values)
+                    .any(|(r, x)| M::info().states.contains(r) || !x.is_finite()))
         {
             return self.set_reals_with_derivatives_or_states(vr, values);
         }
         let integrating = self.integrating();
-        if integrating {
-            if let Some(i) = values.iter().position(|x| !x.is_finite()) {
-                return self.refuse_non_finite_input(vr, values, i);
-            }
-        }
         self.set_values(
             Call::SetReal,
             Kind::Real,
             vr,
             values,
             |m, r, x| m.set_real(r, x),
-            move |m, r, x| {
-                if integrating && m.refusal_is_out_of_domain(r, x) {
-                    Status::Discard
-                } else {
-                    Status::Error
-                }
-            },
+            move |m, r, x| input_refusal(integrating, m, r, x),
         )
     }
 
