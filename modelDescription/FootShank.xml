@@ -15,6 +15,7 @@
     modelIdentifier="FootShank"
     completedIntegratorStepNotNeeded="true"
     canGetAndSetFMUstate="true"
+    providesDirectionalDerivative="true"
     canSerializeFMUstate="true"
     canNotUseMemoryManagementFunctions="true"/>
 
@@ -24,6 +25,7 @@
     canInterpolateInputs="true"
     maxOutputDerivativeOrder="1"
     canGetAndSetFMUstate="true"
+    providesDirectionalDerivative="true"
     canSerializeFMUstate="true"
     canNotUseMemoryManagementFunctions="true"/>
 
@@ -114,7 +116,7 @@
     <ScalarVariable name="r_MT" valueReference="10" causality="output" variability="continuous" initial="calculated" description="Soleus moment arm (Eq. 23, Appendix coefficients)">
       <Real unit="m" displayUnit="cm"/>
     </ScalarVariable>
-    <ScalarVariable name="GRF" valueReference="11" causality="output" variability="continuous" initial="calculated" description="Vertical ground reaction at the toes, from the accelerations of foot, shank and knee mass at the end of the last step">
+    <ScalarVariable name="GRF" valueReference="11" causality="output" variability="continuous" initial="calculated" description="Vertical ground reaction at the toes, from the accelerations of foot, shank and knee mass: at the end of the last step (co-simulation), at the force as set (model exchange)">
       <Real unit="N"/>
     </ScalarVariable>
     <ScalarVariable name="kneeHeight" valueReference="12" causality="output" variability="continuous" initial="calculated" description="Height of the knee above the ground">
@@ -210,7 +212,7 @@
       <Unknown index="9" dependencies="5" dependenciesKind="dependent"/>
       <Unknown index="10" dependencies="5" dependenciesKind="dependent"/>
       <Unknown index="11" dependencies="5" dependenciesKind="dependent"/>
-      <Unknown index="12" dependencies="5 6" dependenciesKind="dependent dependent"/>
+      <Unknown index="12" dependencies="2 5 6" dependenciesKind="dependent dependent dependent"/>
       <Unknown index="13" dependencies="5" dependenciesKind="dependent"/>
       <Unknown index="33" dependencies="5 6" dependenciesKind="dependent dependent"/>
       <Unknown index="34" dependencies="5" dependenciesKind="dependent"/>

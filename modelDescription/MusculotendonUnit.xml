@@ -15,6 +15,7 @@
     modelIdentifier="MusculotendonUnit"
     completedIntegratorStepNotNeeded="true"
     canGetAndSetFMUstate="true"
+    providesDirectionalDerivative="true"
     canSerializeFMUstate="true"
     canNotUseMemoryManagementFunctions="true"/>
 
@@ -24,6 +25,7 @@
     canInterpolateInputs="true"
     maxOutputDerivativeOrder="1"
     canGetAndSetFMUstate="true"
+    providesDirectionalDerivative="true"
     canSerializeFMUstate="true"
     canNotUseMemoryManagementFunctions="true"/>
 

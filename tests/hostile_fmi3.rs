@@ -158,8 +158,7 @@ fn functions() -> impl Iterator<Item = &'static str> {
 
 /// What these FMUs do not provide, so an importer must not call it and the FMU refuses it in
 /// every state: configuration mode (no structural parameters, FMI 3.0 2.3.2), dependencies
-/// (providesPerElementDependencies false), directional and adjoint derivatives
-/// (providesDirectionalDerivatives / providesAdjointDerivatives false), clocks (no Clock
+/// (providesPerElementDependencies false), clocks (no Clock
 /// variables: any value reference is unknown), fmi3EvaluateDiscreteStates
 /// (providesEvaluateDiscreteStates false), scheduled execution's fmi3ActivateModelPartition.
 fn not_provided(function: &str) -> bool {
@@ -169,8 +168,6 @@ fn not_provided(function: &str) -> bool {
             | "fmi3ExitConfigurationMode"
             | "fmi3GetNumberOfVariableDependencies"
             | "fmi3GetVariableDependencies"
-            | "fmi3GetDirectionalDerivative"
-            | "fmi3GetAdjointDerivative"
             | "fmi3GetClock"
             | "fmi3SetClock"
             | "fmi3GetIntervalDecimal"
@@ -274,6 +271,13 @@ fn allowed(function: &str, iface: Iface, phase: &str) -> Option<bool> {
             | "fmi3GetNumberOfContinuousStates",
             Cs,
         ) => &[],
+        // Wherever the unknowns have values (2.2.11; 2.3.4–2.3.9).
+        ("fmi3GetDirectionalDerivative" | "fmi3GetAdjointDerivative", Me) => {
+            &["init", "event", "cont", "terminated"]
+        }
+        ("fmi3GetDirectionalDerivative" | "fmi3GetAdjointDerivative", Cs) => {
+            &["init", "step", "terminated"]
+        }
         // Step Mode (4.2.1) and Terminated (2.3.9).
         ("fmi3GetOutputDerivatives", Cs) => &["step", "terminated"],
         ("fmi3DoStep", Cs) => &["step"],

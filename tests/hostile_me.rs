@@ -169,11 +169,6 @@ fn allowed(function: &str) -> &'static [&'static str] {
     }
 }
 
-/// Functions the model description says these FMUs do not provide: refused in every phase.
-fn not_provided(function: &str) -> bool {
-    function == "fmi2GetDirectionalDerivative" // providesDirectionalDerivative is false
-}
-
 /// The continuous states of a fresh instance in event mode at the start values.
 fn start_states(w: Which) -> Vec<f64> {
     let f = reach(w, "event");
@@ -358,7 +353,7 @@ fn case_names() -> Vec<String> {
         let m = w.name();
         for phase in PHASES {
             for function in COMMON.iter().chain(&ME_ONLY).chain(&CS_ONLY) {
-                if not_provided(function) || !allowed(function).contains(&phase) {
+                if !allowed(function).contains(&phase) {
                     v.push(format!("state/{m}/{phase}/{function}"));
                 } else {
                     v.push(format!("allowed/{m}/{phase}/{function}"));

@@ -653,19 +653,26 @@ pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
 }
 
 /// # Safety
-/// `c` from fmi2Instantiate.
+/// `unknown` and `dv_unknown` hold `n_unknown` elements, `known` and `dv_known` `n_known`.
 #[no_mangle]
 pub unsafe extern "C" fn fmi2GetDirectionalDerivative(
     c: Fmi2Component,
-    _unknown: *const c_uint,
-    _n_unknown: usize,
-    _known: *const c_uint,
-    _n_known: usize,
-    _dv_known: *const f64,
-    _dv_unknown: *mut f64,
+    unknown: *const c_uint,
+    n_unknown: usize,
+    known: *const c_uint,
+    n_known: usize,
+    dv_known: *const f64,
+    dv_unknown: *mut f64,
 ) -> Fmi2Status {
-    const C: Call = Call::DirectionalDerivative;
-    with(c, C, |s| {
-        s.refuse(C, "not provided (providesDirectionalDerivative is false)")
-    })
+    unsafe {
+        ffi::derivative(
+            c,
+            Standard::Fmi2,
+            Call::DirectionalDerivative,
+            (unknown, n_unknown),
+            (known, n_known),
+            (dv_known, n_known),
+            (dv_unknown, n_unknown),
+        ) as Fmi2Status
+    }
 }

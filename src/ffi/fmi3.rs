@@ -416,30 +416,59 @@ refused!(fmi3SetIntervalDecimal, SetIntervalDecimal, _vr: *const Fmi3ValueRefere
 refused!(fmi3SetIntervalFraction, SetIntervalFraction, _vr: *const Fmi3ValueReference, _n: usize, _counters: *const u64, _resolutions: *const u64);
 refused!(fmi3SetShiftDecimal, SetShiftDecimal, _vr: *const Fmi3ValueReference, _n: usize, _shifts: *const f64);
 refused!(fmi3SetShiftFraction, SetShiftFraction, _vr: *const Fmi3ValueReference, _n: usize, _counters: *const u64, _resolutions: *const u64);
-refused!(
-    fmi3GetDirectionalDerivative,
-    DirectionalDerivative,
-    _unknowns: *const Fmi3ValueReference,
-    _n_unknowns: usize,
-    _knowns: *const Fmi3ValueReference,
-    _n_knowns: usize,
-    _seed: *const f64,
-    _n_seed: usize,
-    _sensitivity: *mut f64,
-    _n_sensitivity: usize
-);
-refused!(
-    fmi3GetAdjointDerivative,
-    AdjointDerivative,
-    _unknowns: *const Fmi3ValueReference,
-    _n_unknowns: usize,
-    _knowns: *const Fmi3ValueReference,
-    _n_knowns: usize,
-    _seed: *const f64,
-    _n_seed: usize,
-    _sensitivity: *mut f64,
-    _n_sensitivity: usize
-);
+/// # Safety
+/// Each array holds the number of elements given with it (`sensitivity` writable).
+#[no_mangle]
+pub unsafe extern "C" fn fmi3GetDirectionalDerivative(
+    c: Fmi3Instance,
+    unknowns: *const Fmi3ValueReference,
+    n_unknowns: usize,
+    knowns: *const Fmi3ValueReference,
+    n_knowns: usize,
+    seed: *const f64,
+    n_seed: usize,
+    sensitivity: *mut f64,
+    n_sensitivity: usize,
+) -> Fmi3Status {
+    unsafe {
+        ffi::derivative(
+            c,
+            Standard::Fmi3,
+            Call::DirectionalDerivative,
+            (unknowns, n_unknowns),
+            (knowns, n_knowns),
+            (seed, n_seed),
+            (sensitivity, n_sensitivity),
+        ) as Fmi3Status
+    }
+}
+
+/// # Safety
+/// Each array holds the number of elements given with it (`sensitivity` writable).
+#[no_mangle]
+pub unsafe extern "C" fn fmi3GetAdjointDerivative(
+    c: Fmi3Instance,
+    unknowns: *const Fmi3ValueReference,
+    n_unknowns: usize,
+    knowns: *const Fmi3ValueReference,
+    n_knowns: usize,
+    seed: *const f64,
+    n_seed: usize,
+    sensitivity: *mut f64,
+    n_sensitivity: usize,
+) -> Fmi3Status {
+    unsafe {
+        ffi::derivative(
+            c,
+            Standard::Fmi3,
+            Call::AdjointDerivative,
+            (unknowns, n_unknowns),
+            (knowns, n_knowns),
+            (seed, n_seed),
+            (sensitivity, n_sensitivity),
+        ) as Fmi3Status
+    }
+}
 
 // --- Values ------------------------------------------------------------------------------
 

@@ -537,6 +537,47 @@ pub(crate) unsafe fn completed_integrator_step<B: From<bool>>(
     })
 }
 
+/// fmi2GetDirectionalDerivative, fmi3GetDirectionalDerivative (`call`) and
+/// fmi3GetAdjointDerivative: the arrays, each with the length the master gives (FMI 2.0
+/// implies the seed's and the result's), then the component's product.
+///
+/// # Safety
+/// Each pointer is NULL or points to its length's valid elements (`out` writable).
+pub(crate) unsafe fn derivative(
+    handle: Handle,
+    standard: Standard,
+    call: Call,
+    unknowns: (*const u32, usize),
+    knowns: (*const u32, usize),
+    seed: (*const f64, usize),
+    out: (*mut f64, usize),
+) -> Status {
+    with(handle, standard, call, |s| {
+        // SAFETY: the master's arrays, of the lengths it gives.
+        let arrays = unsafe {
+            (
+                slice(unknowns.0, unknowns.1),
+                slice(knowns.0, knowns.1),
+                slice(seed.0, seed.1),
+                slice_mut(out.0, out.1),
+            )
+        };
+        match arrays {
+            (Some(unknowns), Some(knowns), Some(seed), Some(out)) => {
+                if call == Call::AdjointDerivative {
+                    s.adjoint_derivative(unknowns, knowns, seed, out)
+                } else {
+                    s.directional_derivative(call, unknowns, knowns, seed, out)
+                }
+            }
+            (None, ..) => null_arg(s, call, "the unknowns' value references"),
+            (_, None, ..) => null_arg(s, call, "the knowns' value references"),
+            (_, _, None, _) => null_arg(s, call, "the seed"),
+            _ => null_arg(s, call, "the result array"),
+        }
+    })
+}
+
 // --- C strings and arrays --------------------------------------------------------------
 
 /// # Safety

@@ -712,6 +712,62 @@ impl Model for FootShank {
         Ok(())
     }
 
+    fn directional_derivative(
+        &mut self,
+        knowns: &[u32],
+        seed: &[f64],
+        unknowns: &[u32],
+        out: &mut [f64],
+    ) -> Result<(), String> {
+        self.sync_before_initialization();
+        // The seed per known; FMI 3.0's der(F_MT) changes nothing now.
+        let (mut d_theta, mut d_omega, mut d_force) = (0.0, 0.0, 0.0);
+        for (&k, &s) in knowns.iter().zip(seed) {
+            match k {
+                vr::THETA1 => d_theta += s,
+                vr::OMEGA1 => d_omega += s,
+                vr::F_MT => d_force += s,
+                _ => {}
+            }
+        }
+        let (omega, force, alpha) = (self.omega1, self.force, self.alpha1);
+        // GRF's θ̈1 follows the force as it is set in model exchange and before
+        // initialization; in co-simulation it is the last step's.
+        let alpha_follows = self.model_exchange || !self.initialized;
+        let leg = self.leg;
+        let g = geometry(&mut self.geometry, &leg, self.theta1)
+            .ok_or_else(|| format!("θ1 = {} rad is outside the geometry", self.theta1))?;
+        let t = leg.tangent(
+            &g.kinematics,
+            omega,
+            force,
+            alpha,
+            alpha_follows,
+            d_theta,
+            d_omega,
+            d_force,
+        );
+        for (slot, &r) in out.iter_mut().zip(unknowns) {
+            *slot = match r {
+                vr::L_MT => t.l_mt,
+                vr::V_MT => t.v_mt,
+                vr::THETA1 => d_theta,
+                vr::OMEGA1 => d_omega,
+                vr::DER_OMEGA1 => t.acceleration,
+                vr::THETA2 => t.theta2,
+                vr::FOOTANGLE => t.foot_angle,
+                vr::ANKLEANGLE => t.ankle_angle,
+                vr::R_MT => t.moment_arm,
+                vr::GRF => t.ground_reaction,
+                vr::KNEEHEIGHT => t.knee_height,
+                vr::E_KIN => t.kinetic,
+                vr::E_POT => t.potential,
+                _ => unreachable!("value reference {r} is checked by the FMI layer"),
+            };
+        }
+        Ok(())
+    }
+
     /// Lift-off (GRF down to 0, to rounding) ends the simulation with the take-off state;
     /// heel contact (footAngle down to 0) ends it with a warning: the leg has no phase on
     /// the heel. Both only with `contactEvents`.

@@ -6,7 +6,7 @@ use crate::layer::calls::Interface;
 use crate::layer::model::{first_non_finite_output, Model, StepError};
 use crate::layer::state;
 use crate::layer::variables::ModelInfo;
-use dropjump_physics::curves::{Curve, ParallelElastic, Tendon};
+use dropjump_physics::curves::{Curve, ForceLength, ParallelElastic, SeriesElastic, Tendon};
 use dropjump_physics::musculotendon::{
     balanced_configuration, configuration, isometric_equilibrium, ActivationDynamics,
     Configuration, EquilibriumError, LinearInput, Musculotendon, OutOfDomainReason, Parameters,
@@ -869,6 +869,117 @@ impl Model for MusculotendonUnit {
             activation_rate,
             -c.phi_se * ce * p.max_isometric_force * p.optimal_fiber_length,
         ]);
+        Ok(())
+    }
+
+    fn directional_derivative(
+        &mut self,
+        knowns: &[u32],
+        seed: &[f64],
+        unknowns: &[u32],
+        out: &mut [f64],
+    ) -> Result<(), String> {
+        let p = *self.params();
+        let energy = p.max_isometric_force * p.optimal_fiber_length;
+        // The seed per known; FMI 3.0's der(l_MT) and der(excitation) change nothing now.
+        let (mut d_length, mut d_input, mut d_excitation) = (0.0, 0.0, 0.0);
+        let (mut d_ce, mut d_state, mut d_work_ce) = (0.0, 0.0, 0.0);
+        for (&k, &s) in knowns.iter().zip(seed) {
+            match k {
+                vr::L_MT => d_length += s,
+                vr::ACTIVATION => d_input += s,
+                vr::EXCITATION => d_excitation += s,
+                vr::LAMBDA_CE => d_ce += s,
+                vr::ACTIVATIONSTATE => d_state += s,
+                vr::W_CE => d_work_ce += s,
+                _ => {}
+            }
+        }
+        let dynamics = self.unit.activation_dynamics;
+        // The activation the CE uses: the state a with activation dynamics (once initialized;
+        // before, the excitation it starts at), else the input; floored at a_min, where it
+        // does not move.
+        let requested = self.requested_activation();
+        let d_requested = if dynamics.is_some() {
+            d_excitation
+        } else {
+            d_input
+        };
+        let d_floored = if requested > MIN_ACTIVATION {
+            d_requested
+        } else {
+            0.0
+        };
+        let d_activation = match (dynamics.is_some(), self.initialized) {
+            (true, true) => d_state,
+            _ => d_floored,
+        };
+        let d_mt = d_length / p.optimal_fiber_length;
+        let c = *self.configuration();
+        if !self.initialized {
+            // The isometric start φ_SE(λ_SE) = a φ_CEL(λ_CE) with the force balance: λ_CE's
+            // change by the implicit function theorem (0 where it rests at λ_CEmin).
+            let (_, k_se) = SeriesElastic.from_exponential(c.se_exponential);
+            let phi_cel = ForceLength.value(c.lambda_ce);
+            let slope = c.activation * ForceLength.derivative(c.lambda_ce) - k_se * c.se_per_ce;
+            d_ce = if c.lambda_ce <= ForceLength::roots().0 || slope == 0.0 {
+                0.0
+            } else {
+                (k_se * c.se_per_mt * d_mt - phi_cel * d_activation) / slope
+            };
+        }
+        let t = c.tangent(&p, d_mt, d_ce, d_activation);
+        let ce_rate = c.lambda_ce_rate(&p);
+        let activation_rate = match &dynamics {
+            Some(d) => {
+                let u = self.unit.excitation.length.clamp(0.0, 1.0);
+                let a = if self.initialized {
+                    self.unit.activation
+                } else {
+                    c.activation
+                };
+                d.rate_tangent(u, a, d_excitation, d_activation)
+            }
+            None => 0.0,
+        };
+        let stored = t.stored.0 + t.stored.1 + t.stored.2;
+        for (slot, &r) in out.iter_mut().zip(unknowns) {
+            *slot = match r {
+                vr::F_MT => t.phi_t * p.max_isometric_force,
+                vr::LAMBDA_MT => d_mt,
+                vr::LAMBDA_M => t.lambda_m,
+                vr::LAMBDA_CE => d_ce,
+                vr::DER_LAMBDA_CE => t.lambda_ce_rate,
+                vr::DER_W_CE => -(t.phi_se * ce_rate + c.phi_se * t.lambda_ce_rate) * energy,
+                vr::LAMBDA_SE => t.lambda_se,
+                vr::LAMBDA_T => t.lambda_t,
+                vr::PHI_T => t.phi_t,
+                vr::PHI_SE => t.phi_se,
+                vr::PHI_PE => t.phi_pe,
+                vr::PHI_CE => t.phi_ce,
+                vr::ALPHA => d_activation,
+                vr::PENNATION => t.pennation,
+                vr::V_CE => t.v_ce,
+                vr::EPSILON_T => t.tendon_strain,
+                vr::L_CE => d_ce * p.optimal_fiber_length,
+                vr::E_T => t.stored.0 * energy,
+                vr::E_SE => t.stored.1 * energy,
+                vr::E_PE => t.stored.2 * energy,
+                // W_MT = E − E_start − W_CE in model exchange; a length set in step mode
+                // books its jump's work (co-simulation); no work before initialization.
+                vr::W_MT if !self.initialized => 0.0,
+                vr::W_MT if self.model_exchange => stored * energy - d_work_ce,
+                vr::W_MT => stored * energy,
+                vr::W_CE => d_work_ce,
+                // Before initialization ends, the start activation with activation dynamics;
+                // without, held at its start value.
+                vr::ACTIVATIONSTATE if self.initialized => d_state,
+                vr::ACTIVATIONSTATE if dynamics.is_some() => d_floored,
+                vr::ACTIVATIONSTATE => 0.0,
+                vr::DER_ACTIVATIONSTATE => activation_rate,
+                _ => unreachable!("value reference {r} is checked by the FMI layer"),
+            };
+        }
         Ok(())
     }
 

@@ -130,6 +130,22 @@ const SETTABLE: Phases = Phases::of(&[
     StepMode,
 ]);
 const INITIALIZED_CS: Phases = Phases::of(&[StepMode, StepDiscarded, Terminated]);
+/// Directional and adjoint derivatives: wherever the unknowns have values (FMI 2.0, section
+/// 3.2.3 and 4.2.4's tables; FMI 3.0, section 2.3).
+const DERIVATIVES_CS: Phases = Phases::of(&[
+    InitializationMode,
+    StepMode,
+    StepDiscarded,
+    Terminated,
+    Error,
+]);
+const DERIVATIVES_ME: Phases = Phases::of(&[
+    InitializationMode,
+    EventMode,
+    ContinuousTimeMode,
+    Terminated,
+    Error,
+]);
 const ME_EVALUATE: Phases = Phases::of(&[EventMode, ContinuousTimeMode, Terminated, Error]);
 
 macro_rules! calls {
@@ -225,7 +241,7 @@ calls! {
     EnterStepMode: "", "fmi3EnterStepMode", cs = Phases::NONE, me = Phases::NONE;
     GetNumberOfVariableDependencies: "", "fmi3GetNumberOfVariableDependencies", cs = Phases::NONE, me = Phases::NONE;
     GetVariableDependencies: "", "fmi3GetVariableDependencies", cs = Phases::NONE, me = Phases::NONE;
-    AdjointDerivative: "", "fmi3GetAdjointDerivative", cs = Phases::NONE, me = Phases::NONE;
+    AdjointDerivative: "", "fmi3GetAdjointDerivative", cs = DERIVATIVES_CS, me = DERIVATIVES_ME;
     ExitConfigurationMode: "", "fmi3ExitConfigurationMode", cs = Phases::NONE, me = Phases::NONE;
     GetIntervalDecimal: "", "fmi3GetIntervalDecimal", cs = Phases::NONE, me = Phases::NONE;
     GetIntervalFraction: "", "fmi3GetIntervalFraction", cs = Phases::NONE, me = Phases::NONE;
@@ -238,7 +254,7 @@ calls! {
     EvaluateDiscreteStates: "", "fmi3EvaluateDiscreteStates", cs = Phases::NONE, me = Phases::NONE;
     ActivateModelPartition: "", "fmi3ActivateModelPartition", cs = Phases::NONE, me = Phases::NONE;
     CancelStep: "fmi2CancelStep", "", cs = Phases::NONE, me = Phases::NONE;
-    DirectionalDerivative: "fmi2GetDirectionalDerivative", "fmi3GetDirectionalDerivative", cs = Phases::NONE, me = Phases::NONE;
+    DirectionalDerivative: "fmi2GetDirectionalDerivative", "fmi3GetDirectionalDerivative", cs = DERIVATIVES_CS, me = DERIVATIVES_ME;
 }
 
 /// The phases an instance of `interface` can be in.

@@ -1,6 +1,7 @@
 //! The trait the C ABIs call, [`Component`]: an FMU instance with its model type erased, so
 //! one library serves every model, for both standards and both interfaces. Its parts, by the
-//! calls they serve: [`Values`], [`CoSimulation`], [`ModelExchange`], [`FmuStates`].
+//! calls they serve: [`Values`], [`CoSimulation`], [`ModelExchange`], [`FmuStates`],
+//! [`Jacobians`].
 
 use super::calls::{Call, Interface, Standard};
 use std::any::Any;
@@ -24,7 +25,7 @@ pub struct EventInfo {
 
 /// An FMU instance with its model type erased: its life cycle, logging and refusals, and
 /// through its parts every other call.
-pub trait Component: Values + CoSimulation + ModelExchange + FmuStates + Send {
+pub trait Component: Values + CoSimulation + ModelExchange + FmuStates + Jacobians + Send {
     fn interface(&self) -> Interface;
     fn standard(&self) -> Standard;
     /// Whether an error is logged now (FMI 3.0: only with its category on).
@@ -105,4 +106,27 @@ pub trait FmuStates {
     fn update_state(&mut self, state: &mut (dyn Any + Send)) -> Status;
     fn serialize_state(&mut self, state: &(dyn Any + Send)) -> Result<Vec<u8>, Status>;
     fn deserialize_state(&mut self, bytes: &[u8]) -> Result<Box<dyn Any + Send>, Status>;
+}
+
+/// Directional and adjoint derivatives: products of the model's Jacobian ∂unknowns/∂knowns.
+pub trait Jacobians {
+    /// `out[i]` = Σ_j ∂unknowns[i]/∂knowns[j] · seed[j] (fmi2/fmi3GetDirectionalDerivative);
+    /// `seed` has one entry per known, `out` one per unknown.
+    fn directional_derivative(
+        &mut self,
+        call: Call,
+        unknowns: &[u32],
+        knowns: &[u32],
+        seed: &[f64],
+        out: &mut [f64],
+    ) -> Status;
+    /// `out[j]` = Σ_i seed[i] · ∂unknowns[i]/∂knowns[j] (fmi3GetAdjointDerivative); `seed`
+    /// has one entry per unknown, `out` one per known.
+    fn adjoint_derivative(
+        &mut self,
+        unknowns: &[u32],
+        knowns: &[u32],
+        seed: &[f64],
+        out: &mut [f64],
+    ) -> Status;
 }

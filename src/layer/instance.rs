@@ -5,6 +5,7 @@
 //! `values`, `co_simulation`, `model_exchange` and `fmu_state`.
 
 mod co_simulation;
+mod derivatives;
 mod fmu_state;
 mod model_exchange;
 mod values;

@@ -111,6 +111,21 @@ pub trait Model: Clone + Send + 'static {
         Ok(EventOutcome::default())
     }
 
+    /// Directional derivatives: for the knowns `knowns` (continuous inputs, and continuous
+    /// states in model exchange after initialization) moving by `seed`, the first-order
+    /// change of each of `unknowns` (continuous outputs; in model exchange also states and
+    /// state derivatives) into `out`, exact (where the model is not differentiable, the
+    /// derivative of the branch its values are on). The layer has checked the value
+    /// references, the lengths and that the seed is finite; an error is a state outside the
+    /// model's domain. The model's state is unchanged.
+    fn directional_derivative(
+        &mut self,
+        knowns: &[u32],
+        seed: &[f64],
+        unknowns: &[u32],
+        out: &mut [f64],
+    ) -> Result<(), String>;
+
     fn write_state(&self, out: &mut state::Writer);
     fn read_state(&mut self, input: &mut state::Reader) -> Result<(), String>;
     /// Whether the model has left initialization (its `exit_initialization` succeeded): a

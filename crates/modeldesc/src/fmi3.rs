@@ -7,7 +7,8 @@
 //!   `instantiationToken`; `numberOfEventIndicators` is gone (the `EventIndicator` elements
 //!   count them).
 //! - `ModelExchange`, `CoSimulation` (§2.4.2, §3.4, §4.4): `canGetAndSetFMUstate` and
-//!   `canSerializeFMUstate` are spelled with a capital S; `completedIntegratorStepNotNeeded`
+//!   `canSerializeFMUstate` are spelled with a capital S, `providesDirectionalDerivative`
+//!   becomes `providesDirectionalDerivatives` and `providesAdjointDerivatives` (both given); `completedIntegratorStepNotNeeded`
 //!   turns into its negation `needsCompletedIntegratorStep`; FMI 3.0 has no memory callbacks
 //!   (`canNotUseMemoryManagementFunctions`) and no `canInterpolateInputs` (see below).
 //!   Co-simulation declares no intermediate update and no event mode; a model with event
@@ -258,7 +259,11 @@ fn interface_attributes(
             }
             "canGetAndSetFMUstate" => out.push(attr("canGetAndSetFMUState", v)),
             "canSerializeFMUstate" => out.push(attr("canSerializeFMUState", v)),
-            "providesDirectionalDerivative" => out.push(attr("providesDirectionalDerivatives", v)),
+            // Every FMU here that gives directional derivatives gives adjoint ones too.
+            "providesDirectionalDerivative" => {
+                out.push(attr("providesDirectionalDerivatives", v));
+                out.push(attr("providesAdjointDerivatives", v));
+            }
             // FMI 3.0 has no memory callbacks.
             "canNotUseMemoryManagementFunctions" => {}
             "completedIntegratorStepNotNeeded" if me => {

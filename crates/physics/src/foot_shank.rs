@@ -429,6 +429,159 @@ impl Leg {
     }
 }
 
+// Derivatives: the directional derivatives of what the leg reports, for the FMUs' Jacobians.
+
+/// Directional derivatives of the leg's quantities at one state for changes (dθ1, dθ̇1, dF).
+/// Exact: the chain rule through Eq. 21 (θ2's derivatives to the third), the Lagrangian's
+/// M, C and G (Eq. 22) and the muscle path; `ground_reaction` also through θ̈1 where it
+/// follows the force ([`Leg::tangent`]).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct LegTangent {
+    pub theta2: f64,
+    pub foot_angle: f64,
+    pub ankle_angle: f64,
+    pub moment_arm: f64,
+    pub l_mt: f64,
+    pub v_mt: f64,
+    /// θ̈1's, the equation of motion's.
+    pub acceleration: f64,
+    pub ground_reaction: f64,
+    pub knee_height: f64,
+    pub kinetic: f64,
+    pub potential: f64,
+}
+
+impl Leg {
+    /// d³θ2/dθ1³, from g2 = −(l1/l2)(c1 s2 − s1 c2 g1)/s2² (Eq. 21).
+    fn third_derivative(&self, k: &Kinematics) -> f64 {
+        let s = &self.segments;
+        let ratio = s.foot_length / s.shank_length;
+        let (s1, c1, s2, c2, g1, g2) = (k.s1, k.c1, k.s2, k.c2, k.g1, k.g2);
+        let n = c1 * s2 - s1 * c2 * g1;
+        let dn = -s1 * s2 + s1 * s2 * g1 * g1 - s1 * c2 * g2;
+        -ratio * (dn / (s2 * s2) - 2.0 * n * c2 * g1 / (s2 * s2 * s2))
+    }
+
+    /// The [`LegTangent`] at kinematics `k`, θ̇1 = `omega`, force `force` per leg and θ̈1 =
+    /// `alpha` (what `ground_reaction_at` is given), for changes `d_theta`, `d_omega`,
+    /// `d_force`. With `alpha_follows` the ground reaction's θ̈1 is the equation of motion's
+    /// at the force (model exchange); without it is held (co-simulation: a step's).
+    #[allow(clippy::too_many_arguments)]
+    pub fn tangent(
+        &self,
+        k: &Kinematics,
+        omega: f64,
+        force: f64,
+        alpha: f64,
+        alpha_follows: bool,
+        d_theta: f64,
+        d_omega: f64,
+        d_force: f64,
+    ) -> LegTangent {
+        let s = &self.segments;
+        let (s1, c1, s2, c2, g1, g2) = (k.s1, k.c1, k.s2, k.c2, k.g1, k.g2);
+        let g3 = self.third_derivative(k);
+        let l1 = s.foot_length;
+        // p′, p″, p‴ of the shank centre's x and y and the knee's y (`coordinates`).
+        let along = |len: f64| {
+            let x = (
+                -l1 * s1 - len * s2 * g1,
+                -l1 * c1 - len * (c2 * g1 * g1 + s2 * g2),
+                l1 * s1 - len * (-s2 * g1 * g1 * g1 + 3.0 * c2 * g1 * g2 + s2 * g3),
+            );
+            let y = (
+                l1 * c1 + len * c2 * g1,
+                -l1 * s1 + len * (-s2 * g1 * g1 + c2 * g2),
+                -l1 * c1 + len * (-c2 * g1 * g1 * g1 - 3.0 * s2 * g1 * g2 + c2 * g3),
+            );
+            (x, y)
+        };
+        let (shank_x, shank_y) = along(s.shank_com);
+        let (_, knee_y) = along(s.shank_length);
+        let parts = [
+            (s.shank_mass, shank_x),
+            (s.shank_mass, shank_y),
+            (s.knee_mass, knee_y),
+        ];
+        // M = J1 + m1 lc1² + J2 g1² + Σ m p′², C = J2 g1 g2 + Σ m p′ p″ and their θ1-derivatives.
+        let mut inertia =
+            s.foot_inertia + s.foot_mass * s.foot_com * s.foot_com + s.shank_inertia * g1 * g1;
+        let mut d_inertia = 2.0 * s.shank_inertia * g1 * g2;
+        let mut coriolis = s.shank_inertia * g1 * g2;
+        let mut d_coriolis = s.shank_inertia * (g2 * g2 + g1 * g3);
+        for &(m, (p1, p2, p3)) in &parts {
+            inertia += m * p1 * p1;
+            d_inertia += 2.0 * m * p1 * p2;
+            coriolis += m * p1 * p2;
+            d_coriolis += m * (p2 * p2 + p1 * p3);
+        }
+        // G = g (m1 lc1 cos θ1 + m2 y′_shank + m3 y′_knee): the potential's θ1-derivative.
+        let foot_moment = s.foot_mass * s.foot_com;
+        let gravity =
+            s.gravity * (foot_moment * c1 + s.shank_mass * shank_y.0 + s.knee_mass * knee_y.0);
+        let d_gravity =
+            s.gravity * (-foot_moment * s1 + s.shank_mass * shank_y.1 + s.knee_mass * knee_y.1);
+        // The muscle path: l, l′, l″ (`mt_length`).
+        let p = &self.path;
+        let (a, b) = (p.shank_fraction * s.shank_length, p.foot_factor * l1);
+        let (sa, ca) = p.angle_sin_cos;
+        let (sh, ch) = (s1 * ca - c1 * sa, c1 * ca + s1 * sa);
+        let x = l1 * c1 + a * c2 - b * ch;
+        let y = l1 * s1 + a * s2 - b * sh;
+        let dx = -l1 * s1 - a * s2 * g1 + b * sh;
+        let dy = l1 * c1 + a * c2 * g1 - b * ch;
+        let ddx = -l1 * c1 - a * (c2 * g1 * g1 + s2 * g2) + b * ch;
+        let ddy = -l1 * s1 + a * (-s2 * g1 * g1 + c2 * g2) + b * sh;
+        let l = (x * x + y * y).sqrt();
+        let dl = (x * dx + y * dy) / l;
+        let ddl = (dx * dx + dy * dy + x * ddx + y * ddy - dl * dl) / l;
+        // r_MT(ankle angle in degrees), Eq. 23, and the ankle angle's rate 1 − g1.
+        let ankle = Self::joint_angles(k).1.to_degrees();
+        let dr_dankle = -0.000236548 - 2.0 * 5.55314e-6 * ankle;
+        let d_moment_arm = dr_dankle * (1.0 - g1).to_degrees();
+        // The generalized force per newton, q, and its θ1-derivative.
+        let (q, dq) = match self.torque_model {
+            TorqueModel::Thesis => {
+                let r = Self::moment_arm(k);
+                (
+                    -self.legs * r * g1,
+                    -self.legs * (d_moment_arm * g1 + r * g2),
+                )
+            }
+            TorqueModel::VirtualWork => (-self.legs * dl, -self.legs * ddl),
+        };
+        // θ̈1 = (q F − G − C θ̇1²) / M.
+        let accel = (q * force - gravity - coriolis * omega * omega) / inertia;
+        let d_accel = ((dq * force - d_gravity - d_coriolis * omega * omega - accel * d_inertia)
+            * d_theta
+            - 2.0 * coriolis * omega * d_omega
+            + q * d_force)
+            / inertia;
+        // GRF = m1 (lc1 (c1 θ̈ − s1 θ̇²) + g) + Σ m (y′ θ̈ + y″ θ̇² + g) over shank and knee.
+        let w2 = omega * omega;
+        let grf_theta = foot_moment * (-s1 * alpha - c1 * w2)
+            + s.shank_mass * (shank_y.1 * alpha + shank_y.2 * w2)
+            + s.knee_mass * (knee_y.1 * alpha + knee_y.2 * w2);
+        let grf_omega =
+            2.0 * omega * (-foot_moment * s1 + s.shank_mass * shank_y.1 + s.knee_mass * knee_y.1);
+        let grf_alpha = foot_moment * c1 + s.shank_mass * shank_y.0 + s.knee_mass * knee_y.0;
+        let d_alpha = if alpha_follows { d_accel } else { 0.0 };
+        LegTangent {
+            theta2: g1 * d_theta,
+            foot_angle: d_theta,
+            ankle_angle: (1.0 - g1) * d_theta,
+            moment_arm: d_moment_arm * d_theta,
+            l_mt: dl * d_theta,
+            v_mt: ddl * omega * d_theta + dl * d_omega,
+            acceleration: d_accel,
+            ground_reaction: grf_theta * d_theta + grf_omega * d_omega + grf_alpha * d_alpha,
+            knee_height: knee_y.0 * d_theta,
+            kinetic: 0.5 * d_inertia * w2 * d_theta + inertia * omega * d_omega,
+            potential: gravity * d_theta,
+        }
+    }
+}
+
 // The step: the equation of motion over one communication step, with the contact watched.
 
 /// Width of the time interval to which a step's bisection brackets lift-off or heel

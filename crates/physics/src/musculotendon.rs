@@ -54,6 +54,18 @@ impl ActivationDynamics {
     }
 }
 
+impl ActivationDynamics {
+    /// The directional derivative of [`ActivationDynamics::rate`] for changes `du`, `da`;
+    /// 0 on the floor's branch, where the rate is held at 0.
+    pub fn rate_tangent(&self, u: f64, a: f64, du: f64, da: f64) -> f64 {
+        if a <= MIN_ACTIVATION && u < a {
+            return 0.0;
+        }
+        let (per_act, per_deact) = (1.0 / self.activation_time, 1.0 / self.deactivation_time);
+        (du - da) * (u * per_act + (1.0 - u) * per_deact) + (u - a) * du * (per_act - per_deact)
+    }
+}
+
 impl Parameters {
     /// λ_T0 = l_T0 / l_M,opt (Appendix, "Interface MS-model to MT model").
     pub fn tendon_slack(&self) -> f64 {
@@ -483,6 +495,78 @@ impl Configuration {
             SeriesElastic.integral(self.lambda_se),
             ParallelElastic.integral(self.lambda_m()),
         )
+    }
+}
+
+/// Directional derivatives of a configuration's quantities: their first-order changes for
+/// changes (dλ_MT, dλ_CE, da) of its arguments, the activation `a` being the one the CE uses.
+/// Exact: λ_SE's through the implicit force balance (implicit function theorem, the partials
+/// `se_per_mt` and `se_per_ce`), every curve's by its derivative on the branch the
+/// configuration is on, so a floor force, the clamped v_CE of rupture and the λ_CEmin hold
+/// give the one-sided derivative of the branch taken (docs/fmi.md, "Derivatives").
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Tangent {
+    pub lambda_se: f64,
+    pub lambda_m: f64,
+    pub lambda_t: f64,
+    pub tendon_strain: f64,
+    pub phi_t: f64,
+    pub phi_se: f64,
+    pub phi_pe: f64,
+    pub phi_ce: f64,
+    pub v_ce: f64,
+    /// dλ_CE/dt's, [`Configuration::lambda_ce_rate`].
+    pub lambda_ce_rate: f64,
+    /// The pennation angle's [rad].
+    pub pennation: f64,
+    /// E_T, E_SE and E_PE's, in F_iso · l_Mopt ([`Configuration::stored_energy`]).
+    pub stored: (f64, f64, f64),
+}
+
+impl Configuration {
+    /// The [`Tangent`] at this configuration for changes `d_mt` of λ_MT, `d_ce` of λ_CE and
+    /// `d_activation` of the activation in use.
+    pub fn tangent(&self, p: &Parameters, d_mt: f64, d_ce: f64, d_activation: f64) -> Tangent {
+        let lambda_m = self.lambda_m();
+        let cos = self.cos_pennation;
+        let lambda_se = self.se_per_mt * d_mt + self.se_per_ce * d_ce;
+        let d_m = lambda_se + d_ce;
+        // λ_T = λ_MT − λ_M cos φ with λ_M sin φ fixed: d(λ_M cos φ)/dλ_M = 1/cos φ.
+        let lambda_t = d_mt - d_m / cos;
+        let (phi_se, k_se) = SeriesElastic.from_exponential(self.se_exponential);
+        let phi_pe = ParallelElastic.value(lambda_m);
+        // Eq. 18: v_CE = f_v⁻¹(φ_SE / (a φ_CEL(λ_CE))).
+        let phi_cel = ForceLength.value(self.lambda_ce);
+        let isometric = self.activation * phi_cel;
+        let d_isometric = d_activation * phi_cel
+            + self.activation * ForceLength.derivative(self.lambda_ce) * d_ce;
+        let ratio = phi_se / isometric;
+        let d_phi_se = k_se * lambda_se;
+        let v_ce =
+            ForceVelocity.inverse_derivative(ratio) * (d_phi_se - ratio * d_isometric) / isometric;
+        let held = self.lambda_ce <= ForceLength::roots().0 && self.v_ce < 0.0;
+        let sin_opt = p.optimal_pennation.sin();
+        let pennation = if p.optimal_pennation == 0.0 || sin_opt >= lambda_m {
+            0.0
+        } else {
+            -sin_opt / (lambda_m * lambda_m * cos) * d_m
+        };
+        Tangent {
+            lambda_se,
+            lambda_m: d_m,
+            lambda_t,
+            tendon_strain: lambda_t / p.tendon_slack(),
+            phi_t: self.k_t * lambda_t,
+            phi_se: d_phi_se,
+            phi_pe: ParallelElastic.derivative(lambda_m) * d_m,
+            phi_ce: d_isometric * ForceVelocity.value(self.v_ce)
+                + isometric * ForceVelocity.derivative(self.v_ce) * v_ce,
+            v_ce,
+            lambda_ce_rate: if held { 0.0 } else { p.max_velocity * v_ce },
+            pennation,
+            // Each element's energy changes by its force times its own length's change.
+            stored: (self.phi_t * lambda_t, phi_se * lambda_se, phi_pe * d_m),
+        }
     }
 }
 

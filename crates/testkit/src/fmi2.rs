@@ -299,6 +299,23 @@ impl Fmu {
         }
         s
     }
+    /// fmi2GetDirectionalDerivative: ∂unknowns/∂knowns · seed.
+    pub fn directional(&self, unknowns: &[u32], knowns: &[u32], seed: &[f64]) -> (i32, Vec<f64>) {
+        assert_eq!(knowns.len(), seed.len());
+        let mut out = vec![f64::from_bits(0x7ff8_dead_beef_0002); unknowns.len()];
+        let s = unsafe {
+            fmi2GetDirectionalDerivative(
+                self.c,
+                unknowns.as_ptr(),
+                unknowns.len(),
+                knowns.as_ptr(),
+                knowns.len(),
+                seed.as_ptr(),
+                out.as_mut_ptr(),
+            )
+        };
+        (s, out)
+    }
     pub fn get_state(&self) -> (i32, Fmi2FmuState) {
         let mut st: Fmi2FmuState = null_mut();
         let s = unsafe { fmi2GetFMUstate(self.c, &mut st) };

@@ -197,6 +197,42 @@ impl Fmu3 {
         let s = unsafe { fmi3GetOutputDerivatives(self.c, &vr, 1, &1, &mut d, 1) };
         (s, d)
     }
+    /// fmi3GetDirectionalDerivative: ∂unknowns/∂knowns · seed.
+    pub fn directional(&self, unknowns: &[u32], knowns: &[u32], seed: &[f64]) -> (i32, Vec<f64>) {
+        let mut out = vec![f64::from_bits(0x7ff8_dead_beef_0002); unknowns.len()];
+        let s = unsafe {
+            fmi3GetDirectionalDerivative(
+                self.c,
+                unknowns.as_ptr(),
+                unknowns.len(),
+                knowns.as_ptr(),
+                knowns.len(),
+                seed.as_ptr(),
+                seed.len(),
+                out.as_mut_ptr(),
+                out.len(),
+            )
+        };
+        (s, out)
+    }
+    /// fmi3GetAdjointDerivative: seedᵀ · ∂unknowns/∂knowns.
+    pub fn adjoint(&self, unknowns: &[u32], knowns: &[u32], seed: &[f64]) -> (i32, Vec<f64>) {
+        let mut out = vec![f64::from_bits(0x7ff8_dead_beef_0003); knowns.len()];
+        let s = unsafe {
+            fmi3GetAdjointDerivative(
+                self.c,
+                unknowns.as_ptr(),
+                unknowns.len(),
+                knowns.as_ptr(),
+                knowns.len(),
+                seed.as_ptr(),
+                seed.len(),
+                out.as_mut_ptr(),
+                out.len(),
+            )
+        };
+        (s, out)
+    }
     pub fn get_state(&self) -> (i32, Fmi3FmuState) {
         let mut st: Fmi3FmuState = null_mut();
         let s = unsafe { fmi3GetFMUState(self.c, &mut st) };

@@ -404,7 +404,7 @@ pub fn run3(data: &[u8], coverage: &mut Coverage, iface: Iface) -> Result<(), St
                         s
                     }
                     25 => {
-                        // Directional derivatives and clocks: what these FMUs refuse.
+                        // Directional derivatives of any value references, and clocks (refused: none here).
                         let v: Vec<u32> = (0..n).map(|_| vr(&mut b)).collect();
                         let mut x = vec![0.0; n.max(1)];
                         let mut q = vec![0i32; n.max(1)];

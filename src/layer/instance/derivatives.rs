@@ -1,0 +1,183 @@
+//! Directional and adjoint derivatives (FMI 2.0 section 2.1.9, FMI 3.0 section 2.2.11): the
+//! model's exact Jacobian ∂unknowns/∂knowns times a seed. Unknowns are continuous Real
+//! outputs and, in model exchange, the continuous states and their derivatives; knowns are
+//! continuous Real inputs and, in model exchange after initialization, the continuous states.
+
+use super::*;
+use crate::layer::component::Jacobians;
+use crate::layer::variables::{Causality, Variability};
+
+impl<M: Model> Instance<M> {
+    /// The variable behind a value reference of a derivative request, continuous and Real.
+    fn continuous_real(
+        &mut self,
+        call: Call,
+        vr: u32,
+        role: &str,
+    ) -> Result<&'static Variable, Status> {
+        match M::info().variable(vr, Kind::Real) {
+            Some(v) if v.variability == Variability::Continuous => Ok(v),
+            Some(v) => Err(self.refuse_with(
+                call,
+                format_args!("{role} {} (value reference {vr}) is not continuous", v.name),
+            )),
+            None => {
+                let what = if M::info().variables.iter().any(|v| v.vr == vr) {
+                    "is not a Real"
+                } else {
+                    "is unknown"
+                };
+                Err(self.refuse_with(call, format_args!("{role} value reference {vr} {what}")))
+            }
+        }
+    }
+
+    fn check_unknowns(&mut self, call: Call, unknowns: &[u32]) -> Result<(), Status> {
+        let me = self.interface == Interface::ModelExchange;
+        let info = M::info();
+        for &vr in unknowns {
+            let v = self.continuous_real(call, vr, "unknown")?;
+            let ok = v.causality == Causality::Output
+                || (me && (info.states.contains(&vr) || info.derivatives.contains(&vr)));
+            if !ok {
+                return Err(self.refuse_with(
+                    call,
+                    format_args!(
+                        "unknown {} (value reference {vr}) is not an output{}",
+                        v.name,
+                        if me {
+                            ", a continuous state or a state derivative"
+                        } else {
+                            ""
+                        }
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    fn check_knowns(&mut self, call: Call, knowns: &[u32]) -> Result<(), Status> {
+        let states_known =
+            self.interface == Interface::ModelExchange && self.phase != Phase::InitializationMode;
+        for &vr in knowns {
+            let v = match M::info().variable(vr, Kind::Real) {
+                Some(v) if v.causality == Causality::Parameter => {
+                    return Err(self.refuse_with(
+                        call,
+                        format_args!(
+                            "known {} (value reference {vr}) is a parameter: derivatives with respect to parameters are not provided",
+                            v.name
+                        ),
+                    ))
+                }
+                _ => self.continuous_real(call, vr, "known")?,
+            };
+            let ok =
+                v.causality == Causality::Input || (states_known && M::info().states.contains(&vr));
+            if !ok {
+                return Err(self.refuse_with(
+                    call,
+                    format_args!(
+                        "known {} (value reference {vr}) is not an input{}",
+                        v.name,
+                        if states_known {
+                            " or a continuous state"
+                        } else {
+                            ""
+                        }
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    fn check_seed(&mut self, call: Call, seed: &[f64]) -> Result<(), Status> {
+        match seed.iter().position(|x| !x.is_finite()) {
+            Some(i) => Err(self.refuse_with(
+                call,
+                format_args!("seed entry {i} is {}, not finite", seed[i]),
+            )),
+            None => Ok(()),
+        }
+    }
+
+    /// The model's directional derivative, its result checked finite.
+    fn model_derivative(
+        &mut self,
+        call: Call,
+        knowns: &[u32],
+        seed: &[f64],
+        unknowns: &[u32],
+        out: &mut [f64],
+    ) -> Result<(), Status> {
+        self.model
+            .directional_derivative(knowns, seed, unknowns, out)
+            .map_err(|why| self.report_outside(call, &why))?;
+        match out.iter().position(|x| !x.is_finite()) {
+            Some(i) => Err(self.report_outside(
+                call,
+                &format!(
+                    "the derivative of unknown {} is {}: the state has left the model's domain",
+                    unknowns[i], out[i]
+                ),
+            )),
+            None => Ok(()),
+        }
+    }
+}
+
+impl<M: Model> Jacobians for Instance<M> {
+    fn directional_derivative(
+        &mut self,
+        call: Call,
+        unknowns: &[u32],
+        knowns: &[u32],
+        seed: &[f64],
+        out: &mut [f64],
+    ) -> Status {
+        self.answer(|this| {
+            this.allow(call)?;
+            this.check_unknowns(call, unknowns)?;
+            this.check_knowns(call, knowns)?;
+            this.check_lengths(call, knowns.len(), seed.len())?;
+            this.check_lengths(call, unknowns.len(), out.len())?;
+            this.check_seed(call, seed)?;
+            this.model_derivative(call, knowns, seed, unknowns, out)
+        })
+    }
+
+    /// The transposed product, one column of the Jacobian per known.
+    fn adjoint_derivative(
+        &mut self,
+        unknowns: &[u32],
+        knowns: &[u32],
+        seed: &[f64],
+        out: &mut [f64],
+    ) -> Status {
+        const C: Call = Call::AdjointDerivative;
+        self.answer(|this| {
+            this.allow(C)?;
+            this.check_unknowns(C, unknowns)?;
+            this.check_knowns(C, knowns)?;
+            this.check_lengths(C, unknowns.len(), seed.len())?;
+            this.check_lengths(C, knowns.len(), out.len())?;
+            this.check_seed(C, seed)?;
+            let mut column = vec![0.0; unknowns.len()];
+            let mut result = vec![0.0; knowns.len()];
+            for (j, known) in knowns.iter().enumerate() {
+                this.model_derivative(
+                    C,
+                    std::slice::from_ref(known),
+                    &[1.0],
+                    unknowns,
+                    &mut column,
+                )?;
+                result[j] = seed.iter().zip(&column).map(|(s, d)| s * d).sum();
+            }
+            out.copy_from_slice(&result);
+            Ok(())
+        })
+    }
+}

@@ -1,0 +1,683 @@
+//! Directional and adjoint derivatives through the C ABI (issue 19): at random points inside
+//! each model's domain, in every mode a master may ask in, the FMU's exact product of its
+//! Jacobian with a unit seed equals central finite differences of the FMU's own getters
+//! (this test's own differences, the step chosen per known), to 1e-6 relative wherever the
+//! difference itself is that accurate (its error estimated from two step sizes); the
+//! adjoint equals the transposed directional derivative; every nonzero entry is a declared
+//! dependency of the model description, and every declared dependency is nonzero somewhere.
+
+use dropjump_fmu::layer::variables::{Causality, Kind, Variability};
+use dropjump_testkit::fmi3::{Fmu3, Iface};
+use dropjump_testkit::me::{CS, ME};
+use dropjump_testkit::*;
+use std::collections::{BTreeSet, HashMap};
+
+/// What this test needs of a master, FMI 2.0 or 3.0.
+trait Master {
+    fn which(&self) -> Which;
+    fn set(&self, vr: &[u32], v: &[f64]) -> i32;
+    fn get(&self, vr: &[u32]) -> (i32, Vec<f64>);
+    fn set_x(&self, x: &[f64]) -> i32;
+    fn x(&self) -> Vec<f64>;
+    fn directional(&self, unknowns: &[u32], knowns: &[u32], seed: &[f64]) -> (i32, Vec<f64>);
+    fn adjoint(
+        &self,
+        _unknowns: &[u32],
+        _knowns: &[u32],
+        _seed: &[f64],
+    ) -> Option<(i32, Vec<f64>)> {
+        None
+    }
+    /// Saves the instance; `restore` puts it back (FMU states).
+    fn save(&mut self);
+    fn restore(&self);
+    fn log(&self) -> Vec<Entry>;
+}
+
+struct M2(Fmu, Option<dropjump_fmu::ffi::fmi2::Fmi2FmuState>);
+struct M3(Fmu3, Option<dropjump_fmu::ffi::fmi3::Fmi3FmuState>);
+
+impl Master for M2 {
+    fn which(&self) -> Which {
+        self.0.which
+    }
+    fn set(&self, vr: &[u32], v: &[f64]) -> i32 {
+        self.0.set_real(vr, v)
+    }
+    fn get(&self, vr: &[u32]) -> (i32, Vec<f64>) {
+        self.0.get_real(vr)
+    }
+    fn set_x(&self, x: &[f64]) -> i32 {
+        self.0.set_states(x)
+    }
+    fn x(&self) -> Vec<f64> {
+        self.0.states().1
+    }
+    fn directional(&self, u: &[u32], k: &[u32], s: &[f64]) -> (i32, Vec<f64>) {
+        self.0.directional(u, k, s)
+    }
+    fn save(&mut self) {
+        if let Some(st) = self.1.take() {
+            self.0.free_state(st);
+        }
+        let (s, st) = self.0.get_state();
+        assert_eq!(s, OK);
+        self.1 = Some(st);
+    }
+    fn restore(&self) {
+        assert_eq!(self.0.set_state(self.1.unwrap()), OK);
+    }
+    fn log(&self) -> Vec<Entry> {
+        self.0.log()
+    }
+}
+
+impl Master for M3 {
+    fn which(&self) -> Which {
+        self.0.which
+    }
+    fn set(&self, vr: &[u32], v: &[f64]) -> i32 {
+        self.0.set_f64(vr, v)
+    }
+    fn get(&self, vr: &[u32]) -> (i32, Vec<f64>) {
+        self.0.get_f64(vr)
+    }
+    fn set_x(&self, x: &[f64]) -> i32 {
+        self.0.set_states(x)
+    }
+    fn x(&self) -> Vec<f64> {
+        self.0.states().1
+    }
+    fn directional(&self, u: &[u32], k: &[u32], s: &[f64]) -> (i32, Vec<f64>) {
+        self.0.directional(u, k, s)
+    }
+    fn adjoint(&self, u: &[u32], k: &[u32], s: &[f64]) -> Option<(i32, Vec<f64>)> {
+        Some(self.0.adjoint(u, k, s))
+    }
+    fn save(&mut self) {
+        if let Some(st) = self.1.take() {
+            self.0.free_state(st);
+        }
+        let (s, st) = self.0.get_state();
+        assert_eq!(s, OK);
+        self.1 = Some(st);
+    }
+    fn restore(&self) {
+        assert_eq!(self.0.set_state(self.1.unwrap()), OK);
+    }
+    fn log(&self) -> Vec<Entry> {
+        self.0.log()
+    }
+}
+
+#[derive(Clone, Copy, PartialEq, Debug)]
+enum Mode {
+    /// Co-simulation in step mode: knowns are the inputs.
+    Step,
+    /// Model exchange in continuous-time mode: inputs and states.
+    ContinuousTime,
+    /// Initialization mode (either interface): inputs.
+    Initialization,
+}
+
+/// The unknowns and knowns of `which` in `mode`, by value reference.
+fn roles(which: Which, mode: Mode, me: bool) -> (Vec<u32>, Vec<u32>) {
+    let info = which.info();
+    let continuous_real = |v: &&dropjump_fmu::layer::variables::Variable| {
+        v.kind == Kind::Real && v.variability == Variability::Continuous
+    };
+    let mut unknowns: Vec<u32> = info
+        .variables
+        .iter()
+        .filter(continuous_real)
+        .filter(|v| {
+            v.causality == Causality::Output
+                || (me && (info.states.contains(&v.vr) || info.derivatives.contains(&v.vr)))
+        })
+        .map(|v| v.vr)
+        .collect();
+    unknowns.dedup();
+    let mut knowns: Vec<u32> = info
+        .variables
+        .iter()
+        .filter(continuous_real)
+        .filter(|v| v.causality == Causality::Input && info.derivative_of(v.vr).is_none())
+        .map(|v| v.vr)
+        .collect();
+    if mode == Mode::ContinuousTime {
+        knowns.extend(info.states.iter().copied());
+    }
+    (unknowns, knowns)
+}
+
+/// A random point inside the domain: the knowns' values.
+fn random_point(which: Which, mode: Mode, rng: &mut Rng, x0: &[f64]) -> Vec<(u32, f64)> {
+    let mut u = |lo: f64, hi: f64| lo + (hi - lo) * rng.unit();
+    let mut p = Vec::new();
+    match which {
+        Which::Mtu => {
+            p.push((which.vr("l_MT"), u(0.296, 0.312)));
+            p.push((which.vr("activation"), u(0.05, 0.99)));
+            p.push((which.vr("excitation"), u(0.05, 0.95)));
+            if mode == Mode::ContinuousTime {
+                p.push((which.vr("lambda_CE"), x0[0] + u(-0.06, 0.06)));
+                p.push((which.vr("activationState"), u(0.05, 0.99)));
+                p.push((which.vr("W_CE"), u(-20.0, 20.0)));
+            }
+        }
+        Which::Leg => {
+            p.push((which.vr("F_MT"), u(0.0, 8000.0)));
+            if mode == Mode::ContinuousTime {
+                p.push((which.vr("theta1"), u(0.65, 1.5)));
+                p.push((which.vr("omega1"), u(-10.0, 5.0)));
+            }
+        }
+    }
+    p
+}
+
+/// Puts the master at `point`: inputs by their setter, states all at once.
+fn place(m: &dyn Master, point: &[(u32, f64)]) -> i32 {
+    let info = m.which().info();
+    let mut x = m.x();
+    let mut has_states = false;
+    for &(vr, v) in point {
+        if let Some(i) = info.states.iter().position(|&s| s == vr) {
+            x[i] = v;
+            has_states = true;
+        } else {
+            let s = m.set(&[vr], &[v]);
+            if s != OK {
+                return s;
+            }
+        }
+    }
+    if has_states {
+        m.set_x(&x)
+    } else {
+        OK
+    }
+}
+
+/// The unknowns' values at `point`, or None where the FMU refuses it.
+fn values(m: &dyn Master, point: &[(u32, f64)], unknowns: &[u32]) -> Option<Vec<f64>> {
+    m.restore();
+    if place(m, point) != OK {
+        return None;
+    }
+    let (s, v) = m.get(unknowns);
+    (s == OK).then_some(v)
+}
+
+/// A known's finite-difference scale: the size of its values.
+fn scale(which: Which, vr: u32) -> f64 {
+    let name = which
+        .info()
+        .variables
+        .iter()
+        .find(|v| v.vr == vr)
+        .unwrap()
+        .name;
+    match name {
+        "l_MT" => 0.3,
+        "F_MT" => 5000.0,
+        "W_CE" => 10.0,
+        "omega1" => 5.0,
+        _ => 1.0,
+    }
+}
+
+#[derive(Default)]
+struct Tally {
+    points: usize,
+    entries: usize,
+    tight: usize,
+    worst: f64,
+    nonzero: BTreeSet<(u32, u32)>,
+}
+
+/// Compares the FMU's Jacobian with central differences at `point`; None if the FMU refuses
+/// the point (outside the domain) or a difference needs a value outside it.
+fn check_point(
+    m: &mut dyn Master,
+    point: &[(u32, f64)],
+    unknowns: &[u32],
+    knowns: &[u32],
+    vanishing: &[u32],
+    tally: &mut Tally,
+) -> Option<()> {
+    m.restore();
+    if place(m, point) != OK {
+        return None;
+    }
+    m.save();
+    let which = m.which();
+    // The FMU's Jacobian, a column per known.
+    let mut jac = vec![vec![0.0; knowns.len()]; unknowns.len()];
+    for (j, &k) in knowns.iter().enumerate() {
+        let (s, col) = m.directional(unknowns, &[k], &[1.0]);
+        assert_eq!(
+            s,
+            OK,
+            "{which:?}: directional derivative refused: {:?}",
+            m.log()
+        );
+        for i in 0..unknowns.len() {
+            jac[i][j] = col[i];
+        }
+    }
+    // The product with a random seed is the sum of the columns' (linearity).
+    let seed: Vec<f64> = (0..knowns.len()).map(|j| 0.5 + j as f64).collect();
+    let (s, product) = m.directional(unknowns, knowns, &seed);
+    assert_eq!(s, OK);
+    for i in 0..unknowns.len() {
+        let sum: f64 = (0..knowns.len()).map(|j| jac[i][j] * seed[j]).sum();
+        let size: f64 = (0..knowns.len()).map(|j| (jac[i][j] * seed[j]).abs()).sum();
+        assert!(
+            (product[i] - sum).abs() <= 1e-12 * size + 1e-11,
+            "{which:?}: the product with a seed is not the columns' sum ({} vs {sum})",
+            product[i]
+        );
+    }
+    // The adjoint: seedᵀ J.
+    let useed: Vec<f64> = (0..unknowns.len()).map(|i| 1.0 + (i % 3) as f64).collect();
+    if let Some((s, adj)) = m.adjoint(unknowns, knowns, &useed) {
+        assert_eq!(s, OK, "{:?}", m.log());
+        for j in 0..knowns.len() {
+            let sum: f64 = (0..unknowns.len()).map(|i| useed[i] * jac[i][j]).sum();
+            let size: f64 = (0..unknowns.len())
+                .map(|i| (useed[i] * jac[i][j]).abs())
+                .sum();
+            assert!(
+                (adj[j] - sum).abs() <= 1e-12 * size + 1e-11,
+                "{which:?}: adjoint {} vs transposed directional {sum}",
+                adj[j]
+            );
+        }
+    }
+    let base = values(m, point, unknowns)?;
+    for (j, &k) in knowns.iter().enumerate() {
+        let x = point.iter().find(|p| p.0 == k).unwrap().1;
+        let h = 2e-5 * scale(which, k).max(x.abs());
+        let moved = |d: f64| {
+            let p: Vec<(u32, f64)> = point
+                .iter()
+                .map(|&(vr, v)| (vr, if vr == k { v + d } else { v }))
+                .collect();
+            values(m, &p, unknowns)
+        };
+        // Central differences at h, 2h and 4h, extrapolated (Richardson) from h and 2h and
+        // from 2h and 4h: the two agree to the difference's own error.
+        let mut d = Vec::new();
+        for step in [h, 2.0 * h, 4.0 * h] {
+            let (plus, minus) = (moved(step)?, moved(-step)?);
+            d.push(
+                (0..unknowns.len())
+                    .map(|i| (plus[i] - minus[i]) / (2.0 * step))
+                    .collect::<Vec<_>>(),
+            );
+        }
+        for i in 0..unknowns.len() {
+            if vanishing.contains(&unknowns[i]) {
+                // Zero at every input by construction (the isometric start: v_CE = 0), which
+                // its solver meets only to its tolerance: the exact derivative is 0.
+                assert!(
+                    jac[i][j].abs() <= 1e-9,
+                    "{which:?}: ∂{}/∂{k} = {}",
+                    unknowns[i],
+                    jac[i][j]
+                );
+                continue;
+            }
+            let fd = (4.0 * d[0][i] - d[1][i]) / 3.0;
+            let fd2 = (4.0 * d[1][i] - d[2][i]) / 3.0;
+            let exact = jac[i][j];
+            let size = base[i].abs().max(1e-300);
+            // The extrapolation's error: the two estimates' disagreement, and rounding.
+            let fd_error = (fd - fd2).abs() + 1e-15 * size / h * 4.0;
+            // 1e-6 relative, and 1e-8 per scale of the known absolute: the noise of iterative
+            // solves (the isometric start's v_CE = 0 to its solver's tolerance).
+            let tolerance = 1e-6 * exact.abs().max(fd.abs());
+            let floor = 1e-8 / scale(which, k);
+            let error = (exact - fd).abs();
+            if exact != 0.0 {
+                tally.nonzero.insert((unknowns[i], k));
+            }
+            // Entries both sides find zero say nothing about accuracy; the rest are counted,
+            // and those whose difference is accurate to a tenth of the tolerance rated.
+            if exact != 0.0 || fd != 0.0 {
+                tally.entries += 1;
+                if fd_error <= 0.1 * tolerance {
+                    tally.tight += 1;
+                    tally.worst = tally.worst.max(error / exact.abs().max(fd.abs()));
+                }
+            }
+            assert!(
+                error <= tolerance + floor + 4.0 * fd_error,
+                "{which:?}: ∂{}/∂{} = {exact}, central difference {fd} (±{fd_error}) at {point:?}",
+                unknowns[i],
+                k
+            );
+        }
+    }
+    tally.points += 1;
+    Some(())
+}
+
+/// The model description's declared dependencies (FMI 2.0 Outputs and Derivatives) as
+/// (unknown, known) value references.
+fn declared(which: Which) -> BTreeSet<(u32, u32)> {
+    let xml = which.info().model_description;
+    let vars: Vec<u32> = xml
+        .split("<ScalarVariable ")
+        .skip(1)
+        .map(|s| {
+            let at = s.find("valueReference=\"").unwrap() + 16;
+            s[at..s[at..].find('"').unwrap() + at].parse().unwrap()
+        })
+        .collect();
+    let structure =
+        &xml[xml.find("<ModelStructure>").unwrap()..xml.find("<InitialUnknowns>").unwrap()];
+    let mut out = BTreeSet::new();
+    for u in structure.split("<Unknown ").skip(1) {
+        let attr = |name: &str| -> Option<&str> {
+            let key = format!("{name}=\"");
+            let at = u.find(&key)? + key.len();
+            Some(&u[at..at + u[at..].find('"')?])
+        };
+        let index: usize = attr("index").unwrap().parse().unwrap();
+        if let Some(deps) = attr("dependencies") {
+            for d in deps.split_whitespace() {
+                let d: usize = d.parse().unwrap();
+                out.insert((vars[index - 1], vars[d - 1]));
+            }
+        }
+    }
+    out
+}
+
+fn run(m: &mut dyn Master, mode: Mode, me: bool, points: usize, seed: u64) -> Tally {
+    let which = m.which();
+    let (unknowns, knowns) = roles(which, mode, me);
+    m.save();
+    let x0 = if me { m.x() } else { vec![] };
+    let mut rng = Rng(seed);
+    let mut tally = Tally::default();
+    let vanishing: Vec<u32> = match (which, mode) {
+        (Which::Mtu, Mode::Initialization) => ["der(lambda_CE)", "der(W_CE)", "v_CE"]
+            .iter()
+            .map(|n| which.vr(n))
+            .collect(),
+        _ => vec![],
+    };
+    let mut tries = 0;
+    while tally.points < points {
+        tries += 1;
+        assert!(
+            tries < 20 * points,
+            "{which:?} {mode:?}: too few points inside the domain"
+        );
+        let p = random_point(which, mode, &mut rng, &x0);
+        let _ = check_point(m, &p, &unknowns, &knowns, &vanishing, &mut tally);
+    }
+    tally
+}
+
+fn report(name: &str, t: &Tally) {
+    eprintln!(
+        "{name}: {} points, {} nonzero entries, {} with an accurate difference, worst relative error {:.2e}",
+        t.points, t.entries, t.tight, t.worst
+    );
+    assert!(t.worst <= 1e-6);
+    assert!(
+        t.tight * 10 >= t.entries * 7,
+        "{name}: too few accurate differences"
+    );
+}
+
+/// Every nonzero entry met is a declared dependency; every declared dependency among the
+/// pairs tested was met nonzero.
+fn check_dependencies(which: Which, found: &BTreeSet<(u32, u32)>, me: bool) {
+    let declared = declared(which);
+    let info = which.info();
+    for pair in found {
+        // A state as an unknown depends on itself, which the description leaves implicit.
+        if pair.0 == pair.1 {
+            continue;
+        }
+        assert!(
+            declared.contains(pair),
+            "{which:?}: ∂{}/∂{} is nonzero but not declared",
+            pair.0,
+            pair.1
+        );
+    }
+    if me {
+        let tested: HashMap<u32, ()> = found.iter().map(|p| (p.0, ())).collect();
+        for pair in &declared {
+            let known_is_tested = info.states.contains(&pair.1)
+                || info
+                    .variables
+                    .iter()
+                    .any(|v| v.vr == pair.1 && v.causality == Causality::Input);
+            if tested.contains_key(&pair.0) && known_is_tested {
+                assert!(
+                    found.contains(pair),
+                    "{which:?}: declared ∂{}/∂{} was zero at every point",
+                    pair.0,
+                    pair.1
+                );
+            }
+        }
+    }
+}
+
+fn me2(which: Which, configure: impl Fn(&Fmu)) -> M2 {
+    let f = Fmu::new_me(which);
+    assert_eq!(f.setup(0.0), OK);
+    assert_eq!(f.enter(), OK);
+    configure(&f);
+    assert_eq!(f.exit(), OK, "{:?}", f.log());
+    assert_eq!(f.new_discrete_states().0, OK);
+    assert_eq!(f.enter_ct(), OK);
+    M2(f, None)
+}
+
+fn cs2(which: Which, configure: impl Fn(&Fmu)) -> M2 {
+    let mut f = Fmu::new(which);
+    assert_eq!(f.setup(0.0), OK);
+    assert_eq!(f.enter(), OK);
+    configure(&f);
+    assert_eq!(f.exit(), OK, "{:?}", f.log());
+    if which == Which::Mtu {
+        assert_eq!(f.do_step(1e-3), OK);
+    }
+    M2(f, None)
+}
+
+fn no_change(_: &Fmu) {}
+
+fn dynamics(f: &Fmu) {
+    assert_eq!(
+        f.set_boolean(&[Which::Mtu.vr("activationDynamics")], &[1]),
+        OK
+    );
+}
+
+fn pennated(f: &Fmu) {
+    assert_eq!(f.set_real(&[Which::Mtu.vr("pennation_opt")], &[0.2]), OK);
+}
+
+fn virtual_work(f: &Fmu) {
+    assert_eq!(f.set_integer(&[Which::Leg.vr("torqueModel")], &[2]), OK);
+}
+
+#[test]
+fn muscle_model_exchange_matches_central_differences() {
+    let mut found = BTreeSet::new();
+    for (name, configure, seed) in [
+        ("thesis", no_change as fn(&Fmu), 1),
+        ("activation dynamics", dynamics, 2),
+        ("pennated", pennated, 3),
+    ] {
+        let mut m = me2(Which::Mtu, configure);
+        let t = run(&mut m, Mode::ContinuousTime, true, 70, seed);
+        report(&format!("muscle ME, {name}"), &t);
+        found.extend(t.nonzero.iter().copied());
+    }
+    check_dependencies(Which::Mtu, &found, true);
+}
+
+#[test]
+fn leg_model_exchange_matches_central_differences() {
+    let mut found = BTreeSet::new();
+    for (name, configure, seed) in [
+        ("thesis", no_change as fn(&Fmu), 4),
+        ("virtual work", virtual_work, 5),
+    ] {
+        let mut m = me2(Which::Leg, configure);
+        let t = run(&mut m, Mode::ContinuousTime, true, 200, seed);
+        report(&format!("leg ME, {name}"), &t);
+        found.extend(t.nonzero.iter().copied());
+    }
+    check_dependencies(Which::Leg, &found, true);
+}
+
+#[test]
+fn co_simulation_outputs_match_central_differences() {
+    for (which, configure, seed) in [
+        (Which::Mtu, no_change as fn(&Fmu), 6),
+        (Which::Mtu, dynamics, 7),
+        (Which::Leg, no_change, 8),
+    ] {
+        let mut m = cs2(which, configure);
+        let t = run(&mut m, Mode::Step, false, 200, seed);
+        report(&format!("{which:?} CS"), &t);
+        check_dependencies(which, &t.nonzero, false);
+    }
+}
+
+#[test]
+fn initialization_mode_follows_the_start_equilibrium() {
+    for (which, iface) in [(Which::Mtu, ME), (Which::Mtu, CS), (Which::Leg, ME)] {
+        let f = Fmu::new_of_type(which, iface);
+        assert_eq!(f.setup(0.0), OK);
+        assert_eq!(f.enter(), OK);
+        let mut m = M2(f, None);
+        let t = run(&mut m, Mode::Initialization, iface == ME, 200, 9);
+        report(&format!("{which:?} initialization"), &t);
+    }
+}
+
+#[test]
+fn fmi3_model_exchange_and_adjoints_match() {
+    for (which, seed) in [(Which::Mtu, 10), (Which::Leg, 11)] {
+        let mut f = Fmu3::new(which, Iface::Me);
+        assert_eq!(f.enter(0.0), OK);
+        assert_eq!(f.exit(), OK);
+        assert_eq!(f.enter_ct(), OK);
+        let _ = &mut f;
+        let mut m = M3(f, None);
+        let t = run(&mut m, Mode::ContinuousTime, true, 200, seed);
+        report(&format!("{which:?} FMI 3.0 ME"), &t);
+    }
+    for (which, seed) in [(Which::Mtu, 12), (Which::Leg, 13)] {
+        let mut f = Fmu3::new(which, Iface::Cs);
+        assert_eq!(f.enter(0.0), OK);
+        assert_eq!(f.exit(), OK);
+        if which == Which::Mtu {
+            assert_eq!(f.step(1e-3), OK);
+        }
+        let mut m = M3(f, None);
+        let t = run(&mut m, Mode::Step, false, 200, seed);
+        report(&format!("{which:?} FMI 3.0 CS"), &t);
+    }
+}
+
+/// A refused derivative request: fmi2Error, a logged message with every word of `words`,
+/// and the instance as it was (every Real and its serialized state).
+fn assert_refused(f: &Fmu, words: &[&str], call: impl FnOnce(&Fmu) -> i32) {
+    let before = f.observe();
+    f.clear_log();
+    assert_eq!(call(f), ERROR, "{words:?}");
+    let log = f.log();
+    let said = log.iter().any(|(s, _, m)| {
+        *s == ERROR
+            && m.contains("fmi2GetDirectionalDerivative")
+            && words.iter().all(|w| m.contains(w))
+    });
+    assert!(said, "{words:?} not in {log:?}");
+    assert_eq!(f.observe(), before, "{words:?}: the instance changed");
+}
+
+#[test]
+fn bad_requests_are_refused_with_a_message_and_change_nothing() {
+    use dropjump_fmu::ffi::fmi2::fmi2GetDirectionalDerivative;
+    let w = Which::Mtu;
+    let m = me2(w, no_change);
+    let f = &m.0;
+    let (f_mt, l_mt, lambda_ce) = (w.vr("F_MT"), w.vr("l_MT"), w.vr("lambda_CE"));
+    let mut out = [0.0; 2];
+    // NULL arrays with counts.
+    assert_refused(f, &["unknowns", "NULL"], |f| unsafe {
+        fmi2GetDirectionalDerivative(f.c, std::ptr::null(), 1, &l_mt, 1, &1.0, out.as_mut_ptr())
+    });
+    assert_refused(f, &["knowns", "NULL"], |f| unsafe {
+        fmi2GetDirectionalDerivative(f.c, &f_mt, 1, std::ptr::null(), 1, &1.0, out.as_mut_ptr())
+    });
+    assert_refused(f, &["seed", "NULL"], |f| unsafe {
+        fmi2GetDirectionalDerivative(f.c, &f_mt, 1, &l_mt, 1, std::ptr::null(), out.as_mut_ptr())
+    });
+    assert_refused(f, &["result", "NULL"], |f| unsafe {
+        fmi2GetDirectionalDerivative(f.c, &f_mt, 1, &l_mt, 1, &1.0, std::ptr::null_mut())
+    });
+    // Unknown, non-Real, non-continuous and wrong-role value references; NaN seeds.
+    assert_refused(f, &["unknown", "9999"], |f| {
+        f.directional(&[9999], &[l_mt], &[1.0]).0
+    });
+    assert_refused(f, &["known", "9999"], |f| {
+        f.directional(&[f_mt], &[9999], &[1.0]).0
+    });
+    let dynamics = w.vr("activationDynamics");
+    assert_refused(f, &["value reference", "not a Real"], |f| {
+        f.directional(&[f_mt], &[dynamics], &[1.0]).0
+    });
+    assert_refused(f, &["F_iso", "parameter"], |f| {
+        f.directional(&[f_mt], &[w.vr("F_iso")], &[1.0]).0
+    });
+    assert_refused(f, &["F_MT", "not an input"], |f| {
+        f.directional(&[f_mt], &[f_mt], &[1.0]).0
+    });
+    assert_refused(f, &["l_MT", "not an output"], |f| {
+        f.directional(&[l_mt], &[l_mt], &[1.0]).0
+    });
+    assert_refused(f, &["seed", "NaN"], |f| {
+        f.directional(&[f_mt], &[lambda_ce], &[f64::NAN]).0
+    });
+    assert_refused(f, &["seed", "inf"], |f| {
+        f.directional(&[f_mt], &[l_mt, lambda_ce], &[1.0, f64::INFINITY])
+            .0
+    });
+    // The leg: its Boolean `liftOff` is no unknown, and in co-simulation states are no knowns.
+    let leg = cs2(Which::Leg, no_change);
+    let g = &leg.0;
+    let (lift_off, theta1, grf) = (
+        Which::Leg.vr("liftOff"),
+        Which::Leg.vr("theta1"),
+        Which::Leg.vr("GRF"),
+    );
+    let f_leg = Which::Leg.vr("F_MT");
+    assert_refused(g, &["unknown", "not a Real"], |g| {
+        g.directional(&[lift_off], &[f_leg], &[1.0]).0
+    });
+    assert_refused(g, &["theta1", "not an input"], |g| {
+        g.directional(&[grf], &[theta1], &[1.0]).0
+    });
+    // Before initialization there is nothing to differentiate.
+    let fresh = Fmu::new(w);
+    assert_refused(&fresh, &["Instantiated"], |f| {
+        f.directional(&[f_mt], &[l_mt], &[1.0]).0
+    });
+    // And after all that, legal use still works.
+    assert_eq!(f.directional(&[f_mt], &[l_mt], &[1.0]).0, OK);
+}
