@@ -681,3 +681,21 @@ fn bad_requests_are_refused_with_a_message_and_change_nothing() {
     // And after all that, legal use still works.
     assert_eq!(f.directional(&[f_mt], &[l_mt], &[1.0]).0, OK);
 }
+
+#[test]
+fn nothing_depends_instantly_on_an_fmi3_input_derivative() {
+    for which in BOTH {
+        for iface in [Iface::Cs, Iface::Me] {
+            let f = Fmu3::new(which, iface);
+            assert_eq!(f.enter(0.0), OK);
+            assert_eq!(f.exit(), OK);
+            let (unknowns, _) = roles(which, Mode::Step, false);
+            assert!(!which.info().input_derivatives.is_empty());
+            for &(derivative, _) in which.info().input_derivatives {
+                let (s, d) = f.directional(&unknowns, &[derivative], &[1.0]);
+                assert_eq!(s, OK, "{which:?} {iface:?}: {:?}", f.log());
+                assert!(d.iter().all(|&x| x == 0.0), "{which:?} {iface:?}: {d:?}");
+            }
+        }
+    }
+}

@@ -1,7 +1,8 @@
 //! Directional and adjoint derivatives (FMI 2.0 section 2.1.9, FMI 3.0 section 2.2.11): the
 //! model's exact Jacobian ∂unknowns/∂knowns times a seed. Unknowns are continuous Real
 //! outputs and, in model exchange, the continuous states and their derivatives; knowns are
-//! continuous Real inputs and, in model exchange after initialization, the continuous states.
+//! continuous Real inputs (FMI 3.0's input derivatives among them, on which nothing depends
+//! instantly) and, in model exchange after initialization, the continuous states.
 
 use super::*;
 use crate::layer::component::Jacobians;
@@ -61,6 +62,10 @@ impl<M: Model> Instance<M> {
         let states_known =
             self.interface == Interface::ModelExchange && self.phase != Phase::InitializationMode;
         for &vr in knowns {
+            // FMI 3.0's input derivatives `der(u)` are inputs; nothing depends on them now.
+            if self.standard == Standard::Fmi3 && M::info().derivative_of(vr).is_some() {
+                continue;
+            }
             let v = match M::info().variable(vr, Kind::Real) {
                 Some(v) if v.causality == Causality::Parameter => {
                     return Err(self.refuse_with(
