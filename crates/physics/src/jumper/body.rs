@@ -1,0 +1,280 @@
+//! The jumper's four segments and their kinematics: HAT (pelvis and torso), thigh, shank and
+//! foot of OpenSim's gait10dof18musc (opensim-models `Models/Gait10dof18musc/
+//! gait10dof18musc.osim`, commit 84b487c4e3245359a64381e01f01b9cf4772d457), projected on the
+//! sagittal plane: x forward, y up, every rotation about z, as the file's joints are.
+//!
+//! Generalized coordinates are the file's, with its names and signs: the pelvis origin
+//! (`pelvis_tx`, `pelvis_ty`), `pelvis_tilt`, `hip_flexion` (flexion positive),
+//! `knee_angle` (flexion negative) and `ankle_angle` (dorsiflexion positive). The lumbar
+//! joint is held at 0 (torso welded to the pelvis), as are the welded subtalar and mtp
+//! joints (talus, calcaneus and toes one rigid foot). Both legs move together: thigh, shank
+//! and foot carry the mass and inertia of both, as the thesis' n_legs.
+
+/// Index of each generalized coordinate in q.
+pub const PELVIS_TX: usize = 0;
+pub const PELVIS_TY: usize = 1;
+pub const PELVIS_TILT: usize = 2;
+pub const HIP: usize = 3;
+pub const KNEE: usize = 4;
+pub const ANKLE: usize = 5;
+/// Degrees of freedom: the pelvis' three in the plane and the three joints.
+pub const DOF: usize = 6;
+
+/// The segments, proximal to distal: segment k hangs on joint k (0 the pelvis' own motion).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Segment {
+    Hat = 0,
+    Thigh = 1,
+    Shank = 2,
+    Foot = 3,
+}
+
+pub const SEGMENTS: [Segment; 4] = [Segment::Hat, Segment::Thigh, Segment::Shank, Segment::Foot];
+
+/// Mass, centre of mass and inertia of one segment, in its body frame (the file's pelvis,
+/// femur, tibia and talus frames).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SegmentData {
+    /// [kg]
+    pub mass: f64,
+    /// Centre of mass in the segment's frame [m].
+    pub com: [f64; 2],
+    /// Moment of inertia about the centre of mass, about z [kg m²].
+    pub inertia: f64,
+}
+
+/// One rigid part as the file states it: mass, centre of mass and I_zz in its own frame,
+/// and that frame's origin in the frame of the segment it belongs to.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Part {
+    pub mass: f64,
+    pub com: [f64; 2],
+    pub inertia: f64,
+    pub origin: [f64; 2],
+}
+
+/// Rigid parts lumped into one segment: total mass, combined centre of mass and the
+/// inertia about it by the parallel-axis theorem, each part counted `copies` times.
+pub fn lump(parts: &[Part], copies: f64) -> SegmentData {
+    let mass: f64 = parts.iter().map(|p| p.mass).sum();
+    let mut com = [0.0; 2];
+    for p in parts {
+        for (c, (o, l)) in com.iter_mut().zip(p.origin.iter().zip(p.com)) {
+            *c += p.mass * (o + l) / mass;
+        }
+    }
+    let inertia = parts
+        .iter()
+        .map(|p| {
+            let d = [
+                p.origin[0] + p.com[0] - com[0],
+                p.origin[1] + p.com[1] - com[1],
+            ];
+            p.inertia + p.mass * (d[0] * d[0] + d[1] * d[1])
+        })
+        .sum::<f64>();
+    SegmentData {
+        mass: copies * mass,
+        com,
+        inertia: copies * inertia,
+    }
+}
+
+/// The body: segments and where each joint sits in the segment above it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Body {
+    pub segments: [SegmentData; 4],
+    /// Hip centre in the pelvis frame [m].
+    pub hip: [f64; 2],
+    /// Knee centre in the femur frame [m].
+    pub knee: [f64; 2],
+    /// Ankle centre in the tibia frame [m].
+    pub ankle: [f64; 2],
+    /// Legs moving together: the foot's contact forces and each muscle group's force count
+    /// this many times.
+    pub legs: f64,
+    /// [m/s²]
+    pub gravity: f64,
+}
+
+/// The subtalar weld: the calcaneus frame's origin in the talus (foot) frame [m]. Points
+/// the file gives on the calcaneus are moved into the foot frame by it.
+pub const CALCANEUS_IN_FOOT: [f64; 2] = [-0.04877, -0.04195];
+/// The mtp weld: the toes frame's origin in the calcaneus frame [m].
+pub const TOES_IN_CALCANEUS: [f64; 2] = [0.1788, -0.002];
+
+/// A point of the calcaneus frame in the foot (talus) frame.
+pub const fn on_calcaneus(p: [f64; 2]) -> [f64; 2] {
+    [p[0] + CALCANEUS_IN_FOOT[0], p[1] + CALCANEUS_IN_FOOT[1]]
+}
+
+impl Body {
+    /// gait10dof18musc's bodies (`<mass>`, `<mass_center>`, the z entry of `<inertia>`) and
+    /// joint offsets (`hip_r` pelvis_offset, `back` pelvis_offset, `ankle_r` tibia_offset,
+    /// `subtalar_r`, `mtp_r`). The knee is a `CustomJoint` whose centre moves on splines of
+    /// knee_angle; it is fixed here at their value at knee_angle = 0 (natural cubic spline
+    /// through the file's knots: x −0.0045, y −0.3958 m). Over 0 to −90° the splines move it
+    /// by 8 mm in x and 18 mm in y, which this pin joint leaves out.
+    pub fn gait10dof18musc() -> Body {
+        let pelvis = Part {
+            mass: 11.777,
+            com: [-0.0707, 0.0],
+            inertia: 0.0579,
+            origin: [0.0, 0.0],
+        };
+        let torso = Part {
+            mass: 34.2366,
+            com: [-0.03, 0.32],
+            inertia: 1.4314,
+            origin: [-0.1007, 0.0815],
+        };
+        let femur = Part {
+            mass: 9.3014,
+            com: [0.0, -0.17],
+            inertia: 0.1412,
+            origin: [0.0, 0.0],
+        };
+        let tibia = Part {
+            mass: 3.7075,
+            com: [0.0, -0.1867],
+            inertia: 0.0511,
+            origin: [0.0, 0.0],
+        };
+        let talus = Part {
+            mass: 0.1,
+            com: [0.0, 0.0],
+            inertia: 0.001,
+            origin: [0.0, 0.0],
+        };
+        let calcaneus = Part {
+            mass: 1.25,
+            com: [0.1, 0.03],
+            inertia: 0.0041,
+            origin: CALCANEUS_IN_FOOT,
+        };
+        let toes = Part {
+            mass: 0.2166,
+            com: [0.0346, 0.006],
+            inertia: 0.0001,
+            origin: [
+                CALCANEUS_IN_FOOT[0] + TOES_IN_CALCANEUS[0],
+                CALCANEUS_IN_FOOT[1] + TOES_IN_CALCANEUS[1],
+            ],
+        };
+        let legs = 2.0;
+        Body {
+            segments: [
+                lump(&[pelvis, torso], 1.0),
+                lump(&[femur], legs),
+                lump(&[tibia], legs),
+                lump(&[talus, calcaneus, toes], legs),
+            ],
+            hip: [-0.0707, -0.0661],
+            knee: [-0.0045, -0.3958],
+            ankle: [0.0, -0.43],
+            legs,
+            gravity: 9.80665,
+        }
+    }
+
+    pub fn total_mass(&self) -> f64 {
+        self.segments.iter().map(|s| s.mass).sum()
+    }
+
+    /// Where every segment is at q.
+    pub fn frames(&self, q: &[f64; DOF]) -> Frames {
+        let mut angle = [0.0; 4];
+        let mut sin_cos = [(0.0, 1.0); 4];
+        let mut origin = [[q[PELVIS_TX], q[PELVIS_TY]]; 4];
+        let mut a = 0.0;
+        for k in 0..4 {
+            a += q[PELVIS_TILT + k];
+            angle[k] = a;
+            sin_cos[k] = a.sin_cos();
+        }
+        let offsets = [self.hip, self.knee, self.ankle];
+        for k in 1..4 {
+            let d = rotate(sin_cos[k - 1], offsets[k - 1]);
+            origin[k] = [origin[k - 1][0] + d[0], origin[k - 1][1] + d[1]];
+        }
+        Frames {
+            origin,
+            angle,
+            sin_cos,
+        }
+    }
+}
+
+/// Each segment's frame at one q: origin (the pelvis origin, then the hip, knee and ankle
+/// centres) and absolute angle (the sum of the coordinates from the tilt to its joint).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Frames {
+    pub origin: [[f64; 2]; 4],
+    pub angle: [f64; 4],
+    pub sin_cos: [(f64, f64); 4],
+}
+
+/// R(α) r for (sin α, cos α).
+#[inline]
+pub fn rotate((s, c): (f64, f64), r: [f64; 2]) -> [f64; 2] {
+    [c * r[0] - s * r[1], s * r[0] + c * r[1]]
+}
+
+impl Frames {
+    /// The point `local` of `segment`'s frame, in the ground frame.
+    #[inline]
+    pub fn point(&self, segment: Segment, local: [f64; 2]) -> [f64; 2] {
+        let k = segment as usize;
+        let d = rotate(self.sin_cos[k], local);
+        [self.origin[k][0] + d[0], self.origin[k][1] + d[1]]
+    }
+
+    /// ∂p/∂q of the material point of `segment` now at ground position `p`: a unit column
+    /// for each translation, and ẑ × (p − c_j) for each rotation j that moves the segment
+    /// (c_j the centre it turns about), zero for the joints below it.
+    #[inline]
+    pub fn jacobian(&self, segment: Segment, p: [f64; 2]) -> [[f64; DOF]; 2] {
+        let mut j = [[0.0; DOF]; 2];
+        j[0][PELVIS_TX] = 1.0;
+        j[1][PELVIS_TY] = 1.0;
+        for k in 0..=segment as usize {
+            let c = self.origin[k];
+            j[0][PELVIS_TILT + k] = -(p[1] - c[1]);
+            j[1][PELVIS_TILT + k] = p[0] - c[0];
+        }
+        j
+    }
+
+    /// J̇ q̇ of that point: its acceleration at q̈ = 0, −Σ_k ω_k² w_k over the links w_k
+    /// from each centre to the next and the last from the segment's centre to p, ω_k the
+    /// absolute angular velocity of segment k.
+    #[inline]
+    pub fn velocity_product(&self, segment: Segment, p: [f64; 2], qd: &[f64; DOF]) -> [f64; 2] {
+        let last = segment as usize;
+        let mut omega = 0.0;
+        let mut a = [0.0; 2];
+        for k in 0..=last {
+            omega += qd[PELVIS_TILT + k];
+            let end = if k == last { p } else { self.origin[k + 1] };
+            let w2 = omega * omega;
+            a[0] -= w2 * (end[0] - self.origin[k][0]);
+            a[1] -= w2 * (end[1] - self.origin[k][1]);
+        }
+        a
+    }
+
+    /// The absolute angular velocity of `segment` [rad/s].
+    #[inline]
+    pub fn angular_velocity(segment: Segment, qd: &[f64; DOF]) -> f64 {
+        qd[PELVIS_TILT..=PELVIS_TILT + segment as usize]
+            .iter()
+            .sum()
+    }
+}
+
+/// J v: a point's velocity from its Jacobian.
+#[inline]
+pub fn velocity(j: &[[f64; DOF]; 2], qd: &[f64; DOF]) -> [f64; 2] {
+    let dot = |row: &[f64; DOF]| row.iter().zip(qd).map(|(a, b)| a * b).sum::<f64>();
+    [dot(&j[0]), dot(&j[1])]
+}

@@ -1,0 +1,678 @@
+//! The jumper against what can be computed without it: finite differences of its paths,
+//! energy, free fall, a rigid body standing, Newton–Euler from a recorded motion, and
+//! static equilibrium by hand.
+
+use super::body::{ANKLE, DOF, HIP, KNEE, PELVIS_TILT, PELVIS_TY};
+use super::paths::{GROUPS, GROUP_COUNT};
+use super::*;
+use crate::ode::{BS32, DP54};
+
+const DEG: f64 = std::f64::consts::PI / 180.0;
+const NO_FORCE: [f64; GROUP_COUNT] = [0.0; GROUP_COUNT];
+
+/// A posture: hip, knee and ankle angles [°], pelvis tilt chosen so that the foot's
+/// absolute angle is `foot` [°], the pelvis origin at (0, `height`).
+fn posture(hip: f64, knee: f64, ankle: f64, foot: f64, height: f64) -> [f64; DOF] {
+    let tilt = foot - hip - knee - ankle;
+    [0.0, height, tilt * DEG, hip * DEG, knee * DEG, ankle * DEG]
+}
+
+/// The same posture moved up or down so that the lowest sphere is `gap` above the floor.
+fn with_gap(jumper: &Jumper, mut q: [f64; DOF], gap: f64) -> [f64; DOF] {
+    q[PELVIS_TY] += gap - jumper.foot_gap(&q);
+    q
+}
+
+/// Forward kinematics written from the file's offsets, not from `body`: joint centres,
+/// segment centres of mass and absolute angles at q.
+struct Skeleton {
+    centre: [[f64; 2]; 4],
+    com: [[f64; 2]; 4],
+    angle: [f64; 4],
+}
+
+fn skeleton(jumper: &Jumper, q: &[f64; DOF]) -> Skeleton {
+    let rot = |a: f64, r: [f64; 2]| {
+        [
+            a.cos() * r[0] - a.sin() * r[1],
+            a.sin() * r[0] + a.cos() * r[1],
+        ]
+    };
+    let add = |p: [f64; 2], d: [f64; 2]| [p[0] + d[0], p[1] + d[1]];
+    let angle = [
+        q[2],
+        q[2] + q[3],
+        q[2] + q[3] + q[4],
+        q[2] + q[3] + q[4] + q[5],
+    ];
+    let pelvis = [q[0], q[1]];
+    let hip = add(pelvis, rot(angle[0], [-0.0707, -0.0661]));
+    let knee = add(hip, rot(angle[1], [-0.0045, -0.3958]));
+    let ankle = add(knee, rot(angle[2], [0.0, -0.43]));
+    let centre = [pelvis, hip, knee, ankle];
+    let com = std::array::from_fn(|k| add(centre[k], rot(angle[k], jumper.body.segments[k].com)));
+    Skeleton { centre, com, angle }
+}
+
+/// A sphere's centre in the ground frame, by the test's kinematics.
+fn sphere_centre(jumper: &Jumper, s: &Skeleton, i: usize) -> [f64; 2] {
+    let c = jumper.spheres[i].centre;
+    let a = s.angle[3];
+    [
+        s.centre[3][0] + a.cos() * c[0] - a.sin() * c[1],
+        s.centre[3][1] + a.sin() * c[0] + a.cos() * c[1],
+    ]
+}
+
+fn cross(r: [f64; 2], f: [f64; 2]) -> f64 {
+    r[0] * f[1] - r[1] * f[0]
+}
+
+fn sub(a: [f64; 2], b: [f64; 2]) -> [f64; 2] {
+    [a[0] - b[0], a[1] - b[1]]
+}
+
+#[test]
+fn the_body_is_gait10dof18musc_with_both_legs() {
+    let b = Body::gait10dof18musc();
+    // pelvis + torso + 2 × (femur + tibia + talus + calcn + toes), the file's <mass>.
+    let total = 11.777 + 34.2366 + 2.0 * (9.3014 + 3.7075 + 0.1 + 1.25 + 0.2166);
+    assert!((b.total_mass() - total).abs() < 1e-12, "{}", b.total_mass());
+    // The HAT's centre of mass by hand: pelvis at (−0.0707, 0), torso at
+    // (−0.1007 − 0.03, 0.0815 + 0.32), weighted by 11.777 and 34.2366 kg.
+    let hat = b.segments[0];
+    let x = (11.777 * -0.0707 + 34.2366 * -0.1307) / 46.0136;
+    let y = 34.2366 * 0.4015 / 46.0136;
+    assert!((hat.com[0] - x).abs() < 1e-12 && (hat.com[1] - y).abs() < 1e-12);
+    let d2 = |cx: f64, cy: f64| (cx - x).powi(2) + (cy - y).powi(2);
+    let i = 0.0579 + 11.777 * d2(-0.0707, 0.0) + 1.4314 + 34.2366 * d2(-0.1307, 0.4015);
+    assert!((hat.inertia - i).abs() < 1e-12, "{} {}", hat.inertia, i);
+    assert_eq!(b.segments[1].mass, 2.0 * 9.3014);
+    assert_eq!(b.segments[1].inertia, 2.0 * 0.1412);
+}
+
+fn postures() -> [[f64; DOF]; 3] {
+    [
+        [0.0; DOF],
+        posture(60.0, -80.0, 20.0, 0.0, 0.8),
+        [0.3, 1.1, -0.2, -0.35, -0.6, -0.4],
+    ]
+}
+
+#[test]
+fn each_moment_arm_is_minus_the_path_length_derivative_and_zero_where_the_path_does_not_cross() {
+    let jumper = Jumper::gait10dof18musc();
+    let mut worst = 0.0f64;
+    for q in postures() {
+        let f = jumper.frames(&q);
+        for g in &GROUPS {
+            let path = g.path(&f);
+            for j in 0..DOF {
+                let eps = 1e-6;
+                let length_at = |d: f64| {
+                    let mut qq = q;
+                    qq[j] += d;
+                    g.path(&jumper.frames(&qq)).length
+                };
+                let fd = (length_at(eps) - length_at(-eps)) / (2.0 * eps);
+                let analytic = path.gradient[j];
+                if g.spans.contains(&j) {
+                    let r = path.moment_arm(j);
+                    assert!(r.abs() > 1e-3, "{} {j}: {r}", g.name);
+                    let rel = (analytic - fd).abs() / analytic.abs();
+                    worst = worst.max(rel);
+                    assert!(rel < 1e-6, "{} {j}: {analytic} vs {fd}", g.name);
+                } else {
+                    assert!(analytic.abs() < 1e-12, "{} {j}: {analytic}", g.name);
+                    assert!(fd.abs() < 1e-9, "{} {j}: {fd}", g.name);
+                }
+            }
+        }
+    }
+    println!("largest relative moment-arm error against central differences: {worst:.2e}");
+}
+
+#[test]
+fn each_group_turns_its_joints_the_way_its_anatomy_does_standing_upright() {
+    let jumper = Jumper::gait10dof18musc();
+    let f = jumper.frames(&[0.0; DOF]);
+    // OpenSim's signs: hip flexion, knee extension (knee_angle up), dorsiflexion positive.
+    let expected: [(&str, usize, f64); 13] = [
+        ("hamstrings", HIP, -1.0),
+        ("hamstrings", KNEE, -1.0),
+        ("biceps-femoris-short-head", KNEE, -1.0),
+        ("gluteus-maximus", HIP, -1.0),
+        ("iliopsoas", HIP, 1.0),
+        ("rectus-femoris", HIP, 1.0),
+        ("rectus-femoris", KNEE, 1.0),
+        ("vasti", KNEE, 1.0),
+        ("gastrocnemius", KNEE, -1.0),
+        ("gastrocnemius", ANKLE, -1.0),
+        ("soleus", ANKLE, -1.0),
+        ("tibialis-anterior", ANKLE, 1.0),
+        ("hamstrings", HIP, -1.0),
+    ];
+    for (name, j, sign) in expected {
+        let r = paths::find(name).unwrap().path(&f).moment_arm(j);
+        assert!(r * sign > 0.01 && r.abs() < 0.1, "{name} about {j}: {r} m");
+    }
+    assert!(paths::find("deltoid").unwrap_err().contains("vasti"));
+}
+
+#[test]
+fn path_lengths_and_rates_agree_with_the_outputs() {
+    let jumper = Jumper::gait10dof18musc();
+    let q = postures()[1];
+    let qd = [0.1, -0.5, 0.3, 2.0, -3.0, 1.5];
+    let out = jumper.outputs(&q, &qd);
+    let h = 1e-6;
+    let ahead: [f64; DOF] = std::array::from_fn(|i| q[i] + h * qd[i]);
+    let behind: [f64; DOF] = std::array::from_fn(|i| q[i] - h * qd[i]);
+    let (a, b) = (jumper.outputs(&ahead, &qd), jumper.outputs(&behind, &qd));
+    for g in 0..GROUP_COUNT {
+        let fd = (a.mt_length[g] - b.mt_length[g]) / (2.0 * h);
+        assert!(
+            (fd - out.mt_rate[g]).abs() < 1e-8,
+            "{g}: {fd} {}",
+            out.mt_rate[g]
+        );
+        assert!(
+            (0.1..0.7).contains(&out.mt_length[g]),
+            "{g}: {}",
+            out.mt_length[g]
+        );
+    }
+}
+
+/// Integrates from `y` over `duration` in steps of `h` and calls `each` after every step.
+#[allow(clippy::too_many_arguments)]
+fn run(
+    jumper: &Jumper,
+    pair: &crate::ode::Pair,
+    tolerance: f64,
+    h: f64,
+    duration: f64,
+    mut y: [f64; STATES],
+    force: &[f64; GROUP_COUNT],
+    mut each: impl FnMut(f64, &[f64; STATES]),
+) -> [f64; STATES] {
+    let mut integrator = Integrator::new(tolerance);
+    let n = (duration / h).round() as usize;
+    for k in 0..n {
+        y = jumper
+            .step(pair, &mut integrator, k as f64 * h, h, y, force)
+            .unwrap();
+        each((k + 1) as f64 * h, &y);
+    }
+    y
+}
+
+/// A passive drop from 30 cm onto undamped, frictionless contact, the joints held by
+/// conservative springs: the largest change of E_kin + E_pot over the run, relative to the
+/// peak kinetic energy, with fixed steps of h.
+fn drop_energy_error(h: f64) -> (f64, f64) {
+    let mut jumper = Jumper::gait10dof18musc();
+    jumper.contact.dissipation = 0.0;
+    jumper.contact.friction = 0.0;
+    jumper.contact.viscous_friction = 0.0;
+    let q0 = with_gap(&jumper, posture(20.0, -30.0, 10.0, 0.0, 1.0), 0.3);
+    jumper.joints.stiffness = [800.0, 800.0, 800.0];
+    jumper.joints.rest = [q0[HIP], q0[KNEE], q0[ANKLE]];
+    let total = |y: &[f64; STATES]| {
+        let (q, qd) = split(y);
+        let o = jumper.outputs(&q, &qd);
+        (o.kinetic + o.potential(), o.kinetic, o.sphere_gap)
+    };
+    let y0 = join(&q0, &[0.0; DOF]);
+    let e0 = total(&y0).0;
+    let (mut worst, mut peak, mut deepest) = (0.0f64, 0.0f64, 0.0f64);
+    run(
+        &jumper,
+        &BS32,
+        f64::INFINITY,
+        h,
+        0.45,
+        y0,
+        &NO_FORCE,
+        |_, y| {
+            let (e, kinetic, gap) = total(y);
+            worst = worst.max((e - e0).abs());
+            peak = peak.max(kinetic);
+            deepest = deepest.min(gap[0].min(gap[1]));
+        },
+    );
+    assert!(deepest < -1e-3, "the feet reached the floor: {deepest}");
+    (worst / peak, peak)
+}
+
+#[test]
+fn energy_is_conserved_over_a_passive_drop_and_landing_and_the_error_falls_with_h() {
+    let (coarse, peak) = drop_energy_error(1e-4);
+    let (fine, _) = drop_energy_error(5e-5);
+    println!(
+        "passive 30 cm drop, BS3 fixed steps: |ΔE|/E_kin,peak = {coarse:.3e} at h = 1e-4, \
+         {fine:.3e} at 5e-5 (ratio {:.1}); peak E_kin {peak:.1} J",
+        coarse / fine
+    );
+    assert!(coarse < 5e-3, "{coarse}");
+    assert!(coarse / fine > 2.0, "{coarse} {fine}");
+    assert!(peak > 0.9 * Body::gait10dof18musc().total_mass() * 9.80665 * 0.3);
+}
+
+#[test]
+fn a_free_fall_reaches_the_ground_at_the_analytic_time_without_turning_a_joint() {
+    let jumper = Jumper::gait10dof18musc();
+    let drop = 0.4;
+    let q0 = with_gap(&jumper, posture(30.0, -50.0, 15.0, 5.0, 1.0), drop);
+    let h = 1e-3;
+    let mut y = join(&q0, &[0.0; DOF]);
+    let mut integrator = Integrator::new(1e-10);
+    let mut t = 0.0;
+    // Step until the event function changes sign, then bisect the step.
+    loop {
+        let next = jumper
+            .step(&DP54, &mut integrator, t, h, y, &NO_FORCE)
+            .unwrap();
+        if jumper.foot_gap(&split(&next).0) < 0.0 {
+            break;
+        }
+        y = next;
+        t += h;
+    }
+    let (mut lo, mut hi) = (0.0, h);
+    for _ in 0..60 {
+        let mid = 0.5 * (lo + hi);
+        let mut once = Integrator::new(f64::INFINITY);
+        let at = jumper.step(&DP54, &mut once, t, mid, y, &NO_FORCE).unwrap();
+        if jumper.foot_gap(&split(&at).0) > 0.0 {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    let touch_down = t + 0.5 * (lo + hi);
+    let analytic = (2.0 * drop / jumper.body.gravity).sqrt();
+    println!("touch-down after {touch_down:.12} s, sqrt(2h/g) = {analytic:.12} s");
+    assert!(
+        (touch_down - analytic).abs() < 1e-9,
+        "{touch_down} {analytic}"
+    );
+    let (q, qd) = split(&y);
+    for j in PELVIS_TILT..DOF {
+        assert!((q[j] - q0[j]).abs() < 1e-12 && qd[j].abs() < 1e-10, "{j}");
+    }
+}
+
+/// A crouch on a level foot (angle `foot` [rad]) with the ankle angle that puts the
+/// centre of mass over the middle between the spheres' centres (bisection, by the test's
+/// own kinematics).
+fn balanced(hip: f64, knee: f64, foot: f64) -> [f64; DOF] {
+    let jumper = Jumper::gait10dof18musc();
+    let off_middle = |ankle: f64| {
+        let q = posture(hip, knee, ankle, foot / DEG, 1.0);
+        let s = skeleton(&jumper, &q);
+        let x_com: f64 = (0..4)
+            .map(|k| jumper.body.segments[k].mass * s.com[k][0])
+            .sum::<f64>()
+            / jumper.body.total_mass();
+        let middle = 0.5 * (sphere_centre(&jumper, &s, 0)[0] + sphere_centre(&jumper, &s, 1)[0]);
+        x_com - middle
+    };
+    let (mut lo, mut hi) = (-40.0, 60.0);
+    assert!(off_middle(lo) < 0.0 && off_middle(hi) > 0.0);
+    for _ in 0..60 {
+        let mid = 0.5 * (lo + hi);
+        if off_middle(mid) < 0.0 {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    posture(hip, knee, 0.5 * (lo + hi), foot / DEG, 1.0)
+}
+
+/// A crouch on a level foot with the centre of mass over it.
+fn standing() -> [f64; DOF] {
+    balanced(80.0, -90.0, level_foot_angle())
+}
+
+/// The foot angle at which both spheres' lowest points are at the same height.
+fn level_foot_angle() -> f64 {
+    let (h, t) = (contact::HEEL, contact::TOE);
+    let (dx, dy) = (t.centre[0] - h.centre[0], t.centre[1] - h.centre[1]);
+    // sin α dx + cos α dy = r_toe − r_heel
+    let (rho, phi) = ((dx * dx + dy * dy).sqrt(), dy.atan2(dx));
+    ((t.radius - h.radius) / rho).asin() - phi
+}
+
+#[test]
+fn with_the_joints_locked_the_body_stands_on_its_weight_split_by_the_lever_rule() {
+    let mut jumper = Jumper::gait10dof18musc();
+    let q0 = resting(&jumper, 80.0, -90.0);
+    jumper.joints.stiffness = [1e5; 3];
+    jumper.joints.damping = [300.0; 3];
+    jumper.joints.rest = [q0[HIP], q0[KNEE], q0[ANKLE]];
+    let y = run(
+        &jumper,
+        &DP54,
+        1e-9,
+        1e-3,
+        1.0,
+        join(&q0, &[0.0; DOF]),
+        &NO_FORCE,
+        |_, _| {},
+    );
+    let (q, qd) = split(&y);
+    let out = jumper.outputs(&q, &qd);
+    // By hand: W = m g; the centre of mass (the test's own kinematics at the locked
+    // posture) splits it between the spheres' verticals as a beam on two supports.
+    let weight = jumper.body.total_mass() * jumper.body.gravity;
+    let s = skeleton(&jumper, &q0);
+    let x_com: f64 = (0..4)
+        .map(|k| jumper.body.segments[k].mass * s.com[k][0])
+        .sum::<f64>()
+        / jumper.body.total_mass();
+    let (x_heel, x_toe) = (
+        sphere_centre(&jumper, &s, 0)[0],
+        sphere_centre(&jumper, &s, 1)[0],
+    );
+    let heel = weight * (x_toe - x_com) / (x_toe - x_heel);
+    println!(
+        "locked, after 1 s: GRF {:.4} N (W {weight:.4}), heel {:.3} N (lever rule {heel:.3}), \
+         CoP {:.6} m (x_com by hand {x_com:.6} m)",
+        out.ground_reaction[1], out.sphere_normal[0], out.centre_of_pressure
+    );
+    assert!((out.ground_reaction[1] - weight).abs() < 1e-4 * weight);
+    assert!(
+        (out.sphere_normal[0] - heel).abs() < 0.01 * weight,
+        "{}",
+        out.sphere_normal[0]
+    );
+    assert!((out.centre_of_pressure - x_com).abs() < 2e-3);
+    for j in 0..3 {
+        assert!(
+            (q[HIP + j] - q0[HIP + j]).abs() < 2e-3,
+            "{j}: {}",
+            q[HIP + j] - q0[HIP + j]
+        );
+    }
+}
+
+#[test]
+fn with_the_joints_locked_the_landing_impulse_is_the_momentum_the_fall_gave() {
+    let mut jumper = Jumper::gait10dof18musc();
+    let drop = 0.02;
+    let q0 = with_gap(&jumper, standing(), drop);
+    jumper.joints.stiffness = [1e5; 3];
+    jumper.joints.damping = [300.0; 3];
+    jumper.joints.rest = [q0[HIP], q0[KNEE], q0[ANKLE]];
+    let mass = jumper.body.total_mass();
+    let weight = mass * jumper.body.gravity;
+    // From release to the centre of mass' lowest point (v ≥ 0 again) the floor gives
+    // ∫ GRF dt = W (t − t_td) + m √(2 g d) + m v(t): by hand, the fall's momentum at
+    // touch-down, t_td = √(2 d / g), plus the weight's impulse since.
+    let h = 1e-4;
+    let (mut impulse, mut previous, mut lowest) = (0.0, 0.0, None);
+    run(
+        &jumper,
+        &DP54,
+        1e-10,
+        h,
+        0.3,
+        join(&q0, &[0.0; DOF]),
+        &NO_FORCE,
+        |t, y| {
+            let (q, qd) = split(y);
+            let o = jumper.outputs(&q, &qd);
+            let now = o.ground_reaction[1];
+            if lowest.is_none() {
+                impulse += 0.5 * h * (previous + now);
+                if now > 0.0 && o.com_velocity[1] >= 0.0 {
+                    lowest = Some((t, o.com_velocity[1]));
+                }
+            }
+            previous = now;
+        },
+    );
+    let (t, v) = lowest.expect("the body landed");
+    let g = jumper.body.gravity;
+    let by_hand =
+        weight * (t - (2.0 * drop / g).sqrt()) + mass * (2.0 * g * drop).sqrt() + mass * v;
+    println!(
+        "locked landing from 2 cm: ∫GRF dt = {impulse:.5} N s to the lowest point at {t:.4} s, \
+         by hand {by_hand:.5} N s"
+    );
+    assert!(
+        (impulse - by_hand).abs() < 1e-3 * by_hand,
+        "{impulse} {by_hand}"
+    );
+}
+
+/// Newton–Euler from the distal end: the net joint torques on the foot, shank and thigh
+/// from their recorded accelerations (five-point central differences of the test's own
+/// kinematics over the record at t − 2h … t + 2h) and the recorded contact forces, and the
+/// HAT's residual force.
+fn newton_euler(jumper: &Jumper, s: [&Skeleton; 5], h: f64, out: &Outputs) -> ([f64; 3], f64) {
+    let g = jumper.body.gravity;
+    let second =
+        |v: [f64; 5]| (-v[0] + 16.0 * v[1] - 30.0 * v[2] + 16.0 * v[3] - v[4]) / (12.0 * h * h);
+    let acc = |k: usize| {
+        [
+            second(std::array::from_fn(|i| s[i].com[k][0])),
+            second(std::array::from_fn(|i| s[i].com[k][1])),
+        ]
+    };
+    let alpha = |k: usize| second(std::array::from_fn(|i| s[i].angle[k]));
+    let now = s[2];
+    // What acts on segment k from below: the floor's forces for the foot; for the others,
+    // minus what k exerted on the segment below at their joint, force and torque.
+    let mut force_from_below = [0.0; 2];
+    for i in 0..2 {
+        force_from_below[0] += out.sphere_friction[i];
+        force_from_below[1] += out.sphere_normal[i];
+    }
+    let floor_moment_about = |c: [f64; 2]| {
+        (0..2)
+            .map(|i| {
+                cross(
+                    sub([out.sphere_x[i], 0.0], c),
+                    [out.sphere_friction[i], out.sphere_normal[i]],
+                )
+            })
+            .sum::<f64>()
+    };
+    let mut below: Option<([f64; 2], f64)> = None;
+    let mut torques = [0.0; 3];
+    for k in (1..4).rev() {
+        let seg = jumper.body.segments[k];
+        let (a, c) = (acc(k), now.com[k]);
+        // m a = F_joint + F_below + m g
+        let joint_force = [
+            seg.mass * a[0] - force_from_below[0],
+            seg.mass * (a[1] + g) - force_from_below[1],
+        ];
+        let moment_from_below = match below {
+            None => floor_moment_about(c),
+            Some((p, tau)) => cross(sub(p, c), force_from_below) - tau,
+        };
+        // I α = τ + (joint − c) × F_joint + the moment from below about c
+        let tau =
+            seg.inertia * alpha(k) - cross(sub(now.centre[k], c), joint_force) - moment_from_below;
+        torques[k - 1] = tau;
+        force_from_below = [-joint_force[0], -joint_force[1]];
+        below = Some((now.centre[k], tau));
+    }
+    // The HAT: what is left of m a = F + m g must be zero.
+    let hat = jumper.body.segments[0];
+    let a = acc(0);
+    let residual = (hat.mass * (a[1] + g) - force_from_below[1]).abs()
+        + (hat.mass * a[0] - force_from_below[0]).abs();
+    (torques, residual)
+}
+
+#[test]
+fn newton_euler_from_the_record_gives_back_the_muscle_and_joint_torques() {
+    let mut jumper = Jumper::gait10dof18musc();
+    let q0 = with_gap(&jumper, standing(), -0.004);
+    jumper.joints.stiffness = [300.0; 3];
+    jumper.joints.damping = [5.0; 3];
+    jumper.joints.rest = [q0[HIP], q0[KNEE], q0[ANKLE]];
+    let force: [f64; GROUP_COUNT] = [
+        300.0, 100.0, 900.0, 50.0, 200.0, 1800.0, 600.0, 1500.0, 100.0,
+    ];
+    let h = 1e-4;
+    let mut record = vec![join(&q0, &[0.0; DOF])];
+    run(&jumper, &DP54, 1e-11, h, 0.15, record[0], &force, |_, y| {
+        record.push(*y)
+    });
+    let mut worst = [0.0f64; 3];
+    let mut largest = [0.0f64; 3];
+    let mut residual = 0.0f64;
+    for k in (2..record.len() - 2).step_by(10) {
+        let (q, qd) = split(&record[k]);
+        let skel: Vec<Skeleton> = (k - 2..=k + 2)
+            .map(|i| skeleton(&jumper, &split(&record[i]).0))
+            .collect();
+        let out = jumper.outputs(&q, &qd);
+        let five = [&skel[0], &skel[1], &skel[2], &skel[3], &skel[4]];
+        let (torques, r) = newton_euler(&jumper, five, h, &out);
+        residual = residual.max(r);
+        let muscles = jumper.muscle_forces(&jumper.frames(&q), &force);
+        for j in 0..3 {
+            let applied = muscles[HIP + j] + jumper.joints.torque(j, q[HIP + j], qd[HIP + j]);
+            worst[j] = worst[j].max((torques[j] - applied).abs());
+            largest[j] = largest[j].max(applied.abs());
+        }
+    }
+    let (q, _) = split(record.last().unwrap());
+    println!(
+        "Newton–Euler vs applied: largest differences {worst:.3?} N m of largest torques \
+         {largest:.1?} N m; HAT residual {residual:.2e} N; moved hip {:.1}°, knee {:.1}°, \
+         ankle {:.1}°",
+        (q[HIP] - q0[HIP]) / DEG,
+        (q[KNEE] - q0[KNEE]) / DEG,
+        (q[ANKLE] - q0[ANKLE]) / DEG
+    );
+    for j in 0..3 {
+        assert!(
+            worst[j] < 1e-3 * largest[j],
+            "{j}: {} of {}",
+            worst[j],
+            largest[j]
+        );
+    }
+    assert!(residual < 1e-3 * jumper.body.total_mass() * jumper.body.gravity);
+    let moved = (HIP..DOF).map(|j| (q[j] - q0[j]).abs()).fold(0.0, f64::max);
+    assert!(moved > 3.0 * DEG, "the record is a motion: {moved}");
+}
+
+/// The posture at rest on the floor by hand: the lever rule splits the weight between the
+/// spheres, Hertz's law gives each one's depth, the depths fix the foot's angle, which
+/// moves the centre of mass: the foot angle solved by the secant method.
+fn resting(jumper: &Jumper, hip: f64, knee: f64) -> [f64; DOF] {
+    let weight = jumper.body.total_mass() * jumper.body.gravity;
+    let (heel_sphere, toe_sphere) = (jumper.spheres[0], jumper.spheres[1]);
+    let depth = |force: f64, s: &Sphere| {
+        (force / (jumper.body.legs * jumper.contact.hertz_constant(s.radius))).powf(2.0 / 3.0)
+    };
+    let ankle = balanced(hip, knee, level_foot_angle())[ANKLE] / DEG;
+    // The posture at foot angle α with the heel sphere at its depth, and the foot angle
+    // the depths there ask for.
+    let at = |foot: f64| {
+        let mut q = posture(hip, knee, ankle, foot / DEG, 1.0);
+        let s = skeleton(jumper, &q);
+        let x_com: f64 = (0..4)
+            .map(|k| jumper.body.segments[k].mass * s.com[k][0])
+            .sum::<f64>()
+            / jumper.body.total_mass();
+        let (xh, xt) = (
+            sphere_centre(jumper, &s, 0)[0],
+            sphere_centre(jumper, &s, 1)[0],
+        );
+        let heel = weight * (xt - x_com) / (xt - xh);
+        let y_heel = heel_sphere.radius - depth(heel, &heel_sphere);
+        let y_toe = toe_sphere.radius - depth(weight - heel, &toe_sphere);
+        let (dx, dy) = (
+            toe_sphere.centre[0] - heel_sphere.centre[0],
+            toe_sphere.centre[1] - heel_sphere.centre[1],
+        );
+        let (rho, phi) = ((dx * dx + dy * dy).sqrt(), dy.atan2(dx));
+        q[PELVIS_TY] += y_heel - sphere_centre(jumper, &s, 0)[1];
+        (q, ((y_toe - y_heel) / rho).asin() - phi)
+    };
+    let (mut a, mut b) = (level_foot_angle(), level_foot_angle() + 1e-3);
+    let residual = |foot: f64| at(foot).1 - foot;
+    for _ in 0..30 {
+        let (ra, rb) = (residual(a), residual(b));
+        if rb == ra {
+            break;
+        }
+        let c = b - rb * (b - a) / (rb - ra);
+        (a, b) = (b, c);
+    }
+    let (q, wanted) = at(b);
+    assert!((wanted - b).abs() < 1e-14, "{wanted} {b}");
+    q
+}
+
+#[test]
+fn constant_torques_equal_to_the_gravity_moments_by_hand_hold_a_posture_still() {
+    let mut jumper = Jumper::gait10dof18musc();
+    let g = jumper.body.gravity;
+    let weight = jumper.body.total_mass() * g;
+    let q = resting(&jumper, 70.0, -100.0);
+    // The torque each joint needs: the moment of the weight of everything above it about
+    // its centre, which the joint's torque on the part above (−τ) must cancel (HAT about the hip; HAT and thigh about the knee; and the shank
+    // about the ankle).
+    let s = skeleton(&jumper, &q);
+    let moment_above = |joint: usize| -> f64 {
+        (0..joint)
+            .map(|k| -jumper.body.segments[k].mass * g * (s.com[k][0] - s.centre[joint][0]))
+            .sum()
+    };
+    jumper.joints.applied = [moment_above(1), moment_above(2), moment_above(3)];
+    let qdd = jumper.accelerations(&q, &[0.0; DOF], &NO_FORCE).unwrap();
+    let y = run(
+        &jumper,
+        &DP54,
+        1e-10,
+        1e-3,
+        0.3,
+        join(&q, &[0.0; DOF]),
+        &NO_FORCE,
+        |_, _| {},
+    );
+    let (q1, qd1) = split(&y);
+    let drift = (0..DOF).map(|i| (q1[i] - q[i]).abs()).fold(0.0, f64::max);
+    println!(
+        "static: torques {:.2?} N m, largest |q̈| at start {:.2e}, drift over 0.3 s {drift:.2e}",
+        jumper.joints.applied,
+        qdd.iter().map(|a| a.abs()).fold(0.0, f64::max)
+    );
+    assert!(qdd.iter().all(|a| a.abs() < 1e-6), "{qdd:?}");
+    assert!(
+        drift < 1e-7 && qd1.iter().all(|v| v.abs() < 1e-6),
+        "{drift} {qd1:?}"
+    );
+    let out = jumper.outputs(&q1, &qd1);
+    assert!((out.ground_reaction[1] - weight).abs() < 1e-6 * weight);
+}
+
+#[test]
+fn the_foot_gap_is_the_event_of_touch_down_and_lift_off() {
+    let jumper = Jumper::gait10dof18musc();
+    let q = with_gap(&jumper, standing(), 0.01);
+    let out = jumper.outputs(&q, &[0.0; DOF]);
+    assert!((jumper.foot_gap(&q) - 0.01).abs() < 1e-12);
+    assert_eq!(out.ground_reaction, [0.0, 0.0]);
+    assert!(out.centre_of_pressure.is_nan());
+    let down = with_gap(&jumper, q, -0.002);
+    let out = jumper.outputs(&down, &[0.0; DOF]);
+    assert!(out.ground_reaction[1] > 0.0 && jumper.foot_gap(&down) < 0.0);
+    // Level foot: both spheres touch together.
+    assert!(
+        (out.sphere_gap[0] - out.sphere_gap[1]).abs() < 1e-12,
+        "{:?}",
+        out.sphere_gap
+    );
+}
