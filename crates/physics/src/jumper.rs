@@ -17,7 +17,7 @@ pub mod paths;
 mod tests;
 
 use crate::ode::{Integrator, Pair, Rhs};
-use body::{velocity, Body, Frames, Segment, DOF, HIP, SEGMENTS};
+use body::{velocity, Body, Frames, Segment, DOF, HIP, JOINT_RANGES, SEGMENTS};
 use contact::{ContactModel, Sphere, SphereContact, HEEL, TOE};
 use nalgebra::{SMatrix, SVector};
 use paths::{PathLength, GROUPS, GROUP_COUNT};
@@ -103,6 +103,13 @@ impl Outputs {
     /// E_pot: gravitational and elastic.
     pub fn potential(&self) -> f64 {
         self.gravitational + self.elastic
+    }
+
+    /// How far the centre of mass rises from here in free flight, v_y²/(2g) while it moves
+    /// up, else 0 [m]: the rebound height when read at lift-off.
+    pub fn rebound_height(&self, gravity: f64) -> f64 {
+        let v = self.com_velocity[1].max(0.0);
+        v * v / (2.0 * gravity)
     }
 }
 
@@ -289,6 +296,13 @@ impl Jumper {
             gravitational,
             elastic,
         }
+    }
+
+    /// The first joint outside the file's range at q, as (coordinate index, angle), if any.
+    pub fn outside_range(q: &[f64; DOF]) -> Option<(usize, f64)> {
+        (0..3)
+            .map(|j| (HIP + j, q[HIP + j]))
+            .find(|&(j, a)| !(a >= JOINT_RANGES[j - HIP].0 && a <= JOINT_RANGES[j - HIP].1))
     }
 
     /// The event function of touch-down and lift-off at q (see [`Contact::foot_gap`]).

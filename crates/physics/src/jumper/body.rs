@@ -20,6 +20,14 @@ pub const ANKLE: usize = 5;
 /// Degrees of freedom: the pelvis' three in the plane and the three joints.
 pub const DOF: usize = 6;
 
+/// The file's `<range>` of hip_flexion, knee_angle and ankle_angle [rad] (not clamped
+/// there, nor here: what a run checks its joints against).
+pub const JOINT_RANGES: [(f64, f64); 3] = [
+    (-2.0943950999999998, 2.0943950999999998),
+    (-2.0943950999999998, 0.17453293),
+    (-1.5707963300000001, 1.5707963300000001),
+];
+
 /// The segments, proximal to distal: segment k hangs on joint k (0 the pelvis' own motion).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Segment {

@@ -546,9 +546,12 @@ fn newton_euler_from_the_record_gives_back_the_muscle_and_joint_torques() {
     }
     let (q, _) = split(record.last().unwrap());
     println!(
-        "Newton–Euler vs applied: largest differences {worst:.3?} N m of largest torques \
-         {largest:.1?} N m; HAT residual {residual:.2e} N; moved hip {:.1}°, knee {:.1}°, \
+        "Newton–Euler vs applied: largest differences {:.2e}, {:.2e}, {:.2e} N m (hip, knee, \
+         ankle) of largest torques {largest:.1?} N m; HAT residual {residual:.2e} N; moved hip {:.1}°, knee {:.1}°, \
          ankle {:.1}°",
+        worst[0],
+        worst[1],
+        worst[2],
         (q[HIP] - q0[HIP]) / DEG,
         (q[KNEE] - q0[KNEE]) / DEG,
         (q[ANKLE] - q0[ANKLE]) / DEG
@@ -675,4 +678,32 @@ fn the_foot_gap_is_the_event_of_touch_down_and_lift_off() {
         "{:?}",
         out.sphere_gap
     );
+}
+
+#[test]
+fn rebound_height_is_the_rise_of_a_free_flight_and_ranges_are_the_files() {
+    let jumper = Jumper::gait10dof18musc();
+    let q = with_gap(&jumper, standing(), 0.05);
+    let v = 2.0;
+    let mut qd = [0.0; DOF];
+    qd[PELVIS_TY] = v;
+    let out = jumper.outputs(&q, &qd);
+    let g = jumper.body.gravity;
+    let height = out.rebound_height(g);
+    assert!((height - v * v / (2.0 * g)).abs() < 1e-12, "{height}");
+    // Integrated: the centre of mass stops rising at that height above where it was.
+    let t_top = v / g;
+    let mut integrator = Integrator::new(1e-12);
+    let y = jumper
+        .step(&DP54, &mut integrator, 0.0, t_top, join(&q, &qd), &NO_FORCE)
+        .unwrap();
+    let (q1, qd1) = split(&y);
+    let top = jumper.outputs(&q1, &qd1);
+    assert!((top.com[1] - out.com[1] - height).abs() < 1e-9);
+    assert!(top.com_velocity[1].abs() < 1e-9);
+    // Knee hyperextended past the file's 10°: named; a crouch inside: none.
+    let mut bent = q;
+    bent[KNEE] = 11.0 * DEG;
+    assert_eq!(Jumper::outside_range(&bent), Some((KNEE, 11.0 * DEG)));
+    assert_eq!(Jumper::outside_range(&q), None);
 }
