@@ -707,3 +707,27 @@ fn rebound_height_is_the_rise_of_a_free_flight_and_ranges_are_the_files() {
     assert_eq!(Jumper::outside_range(&bent), Some((KNEE, 11.0 * DEG)));
     assert_eq!(Jumper::outside_range(&q), None);
 }
+
+#[test]
+fn the_soleus_path_at_the_default_pose_is_its_two_points_by_hand() {
+    // Every coordinate 0: frames are not turned, so the points add up. From the knee
+    // centre: origin on the tibia (−0.0024, −0.1533); insertion at the ankle (0, −0.43),
+    // plus the subtalar offset (−0.04877, −0.04195), plus calcn (0, 0.031).
+    let (dx, dy): (f64, f64) = (-0.04877 - -0.0024, -0.43 - 0.04195 + 0.031 - -0.1533);
+    let by_hand = (dx * dx + dy * dy).sqrt();
+    let f = Jumper::gait10dof18musc().frames(&[0.0; DOF]);
+    let path = paths::find("soleus").unwrap().path(&f);
+    assert!(
+        (path.length - by_hand).abs() < 1e-15,
+        "{} {by_hand}",
+        path.length
+    );
+    // Its moment arm about the ankle: the perpendicular distance of the line from the
+    // ankle centre, (0, −0.43) from the knee, with OpenSim's sign (plantarflexor < 0).
+    let arm = ((0.0f64 - -0.0024) * dy - (-0.43 - -0.1533) * dx).abs() / by_hand;
+    assert!(
+        (path.moment_arm(ANKLE) + arm).abs() < 1e-15,
+        "{}",
+        path.moment_arm(ANKLE)
+    );
+}
