@@ -97,6 +97,8 @@ pub struct Outputs {
     pub kinetic: f64,
     pub gravitational: f64,
     pub elastic: f64,
+    /// The power of the contact's damping and friction on both feet [W], ≤ 0.
+    pub contact_dissipation: f64,
 }
 
 impl Outputs {
@@ -295,6 +297,7 @@ impl Jumper {
             kinetic: self.kinetic_energy(q, qd),
             gravitational,
             elastic,
+            contact_dissipation: contact.spheres.iter().map(|s| b.legs * s.dissipation).sum(),
         }
     }
 

@@ -121,6 +121,9 @@ pub struct SphereContact {
     pub jacobian: [[f64; DOF]; 2],
     /// Elastic energy in the contact of one foot [J].
     pub energy: f64,
+    /// The power of the contact's damping and friction on one foot [W], ≤ 0: what the
+    /// normal force does beyond its elastic part, −(F_n − F_H) δ̇, and friction's F_t v.
+    pub dissipation: f64,
 }
 
 impl Sphere {
@@ -135,16 +138,19 @@ impl Sphere {
         // about the floor, so the centre of pressure is where the forces act.
         let at = [centre[0], 0.0];
         let jacobian = f.jacobian(Segment::Foot, at);
-        let (normal, friction, energy) = if depth > 0.0 {
+        let (normal, friction, energy, dissipation) = if depth > 0.0 {
             let v = velocity(&jacobian, qd);
             let normal = model.normal_force(self.radius, depth, -v[1]);
+            let elastic = model.normal_force(self.radius, depth, 0.0);
+            let friction = model.friction_force(normal, v[0]);
             (
                 normal,
-                model.friction_force(normal, v[0]),
+                friction,
                 model.elastic_energy(self.radius, depth),
+                (normal - elastic) * v[1] + friction * v[0],
             )
         } else {
-            (0.0, 0.0, 0.0)
+            (0.0, 0.0, 0.0, 0.0)
         };
         SphereContact {
             gap,
@@ -153,6 +159,7 @@ impl Sphere {
             friction,
             jacobian,
             energy,
+            dissipation,
         }
     }
 }

@@ -731,3 +731,50 @@ fn the_soleus_path_at_the_default_pose_is_its_two_points_by_hand() {
         path.moment_arm(ANKLE)
     );
 }
+
+#[test]
+fn with_damping_and_friction_the_energy_lost_is_the_work_of_the_contact_and_joint_dampers() {
+    // A passive 30 cm drop onto 2D_gait's contact (damping and friction), the joints on
+    // springs and dampers, landing with a forward speed so that the feet slip.
+    let mut jumper = Jumper::gait10dof18musc();
+    let q0 = with_gap(&jumper, posture(20.0, -30.0, 10.0, 0.0, 1.0), 0.3);
+    jumper.joints.stiffness = [800.0; 3];
+    jumper.joints.damping = [20.0; 3];
+    jumper.joints.rest = [q0[HIP], q0[KNEE], q0[ANKLE]];
+    let mut qd0 = [0.0; DOF];
+    qd0[body::PELVIS_TX] = 1.0;
+    let energy = |y: &[f64; STATES]| {
+        let (q, qd) = split(y);
+        let o = jumper.outputs(&q, &qd);
+        let joints: f64 = (0..3)
+            .map(|j| -jumper.joints.damping[j] * qd[HIP + j] * qd[HIP + j])
+            .sum();
+        (
+            o.kinetic + o.potential(),
+            o.contact_dissipation,
+            joints,
+            o.kinetic,
+        )
+    };
+    let y0 = join(&q0, &qd0);
+    let (e0, mut previous_contact, mut previous_joints, _) = energy(&y0);
+    let h = 5e-5;
+    let (mut contact_work, mut joint_work, mut worst, mut peak) = (0.0, 0.0, 0.0f64, 0.0f64);
+    run(&jumper, &DP54, 1e-10, h, 0.45, y0, &NO_FORCE, |_, y| {
+        let (e, contact, joints, kinetic) = energy(y);
+        contact_work += 0.5 * h * (previous_contact + contact);
+        joint_work += 0.5 * h * (previous_joints + joints);
+        (previous_contact, previous_joints) = (contact, joints);
+        worst = worst.max((e - e0 - contact_work - joint_work).abs());
+        peak = peak.max(kinetic);
+    });
+    println!(
+        "damped landing: contact work {contact_work:.3} J, joint dampers {joint_work:.3} J, \
+         largest imbalance {worst:.2e} J of peak E_kin {peak:.1} J"
+    );
+    assert!(
+        contact_work < -0.05 * peak && joint_work < 0.0,
+        "{contact_work} {joint_work}"
+    );
+    assert!(worst < 1e-4 * peak, "{worst}");
+}
