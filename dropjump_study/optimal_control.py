@@ -51,6 +51,10 @@ STATE_SCALE = np.array([1.0, 10.0, 1.0, 1.0, 50.0])
 # What the problem reads at each point, after the state derivatives.
 SIGNALS = ["F_MT", "GRF", "footAngle", "epsilon_T", "l_MT", "E_pot"]
 U_MIN, U_MAX = 0.01, 1.0
+# The excitation's upper bound in the problem: a hair below 1, so that the activation, which
+# follows it, never reaches the FMU's clamp at 1 (a kink, and a second active bound beside u's
+# where the optimum is full excitation).
+U_TOP = 1.0 - 1e-6
 THETA_STEP = 1e-5  # [rad], the central difference of E_pot
 GRF_PROBE = 1000.0  # [N], the second F_MT the ground reaction is evaluated at
 COMPONENTS = {"leg": "FootShank.fmu", "muscle": "MusculotendonUnit.fmu"}
@@ -249,7 +253,9 @@ class System:
         # l_MT, footAngle and E_pot are functions of θ1 alone, so any F_MT gives them.
         free = y_leg(0.0)
         l_mt = free["l_MT"]
-        inputs = {"l_MT": l_mt, "activation": u, "excitation": u}
+        # The interpolated u can exceed 1 by rounding (1 + 2e-12), which the FMU refuses.
+        u_in = casadi.fmin(u, U_MAX)
+        inputs = {"l_MT": l_mt, "activation": u_in, "excitation": u_in}
         ode_m, y_m = self.muscle_f(xm, casadi.vertcat(*[inputs[n] for n in self.muscle_u]))
         ym = dict(zip(self.muscle_y, casadi.vertsplit(y_m)))
         force = ym["F_MT"]
@@ -383,7 +389,7 @@ def _solve(casadi, config, system, guess, summary, record):
         opti.subject_to(sig["F_MT"] / 1000 <= max_force / 1000)
     if max_strain is not None:
         opti.subject_to(sig["epsilon_T"] <= max_strain)
-    opti.subject_to(opti.bounded(U_MIN, u, U_MAX))
+    opti.subject_to(opti.bounded(U_MIN, u, U_TOP))
     # The activation stays in [0.01, 1] with u there; the FMU clamps it (a kink at 1, where the
     # optimum drives it), so the iterates are kept inside too.
     for var in (z, zc):
@@ -405,7 +411,7 @@ def _solve(casadi, config, system, guess, summary, record):
     tf0 = min(max(tf0, tf_range[0]), tf_range[1])
     opti.set_initial(tf, tf0)
     ts, tu = np.array([p[0] for p in points]), np.array([p[1] for p in points])
-    opti.set_initial(u, np.clip(np.interp(tau_nodes * tf0, ts, tu), U_MIN, U_MAX))
+    opti.set_initial(u, np.clip(np.interp(tau_nodes * tf0, ts, tu), U_MIN, U_TOP))
     if record is not None:
         columns = {"theta1": "theta1", "omega1": "omega1", "lambda_CE": "lambda_CE",
                    "activationState": "alpha", "W_CE": "W_CE"}
@@ -422,6 +428,8 @@ def _solve(casadi, config, system, guess, summary, record):
     opts = {"ipopt.hessian_approximation": "limited-memory", "ipopt.max_iter": config.max_iter,
             "ipopt.tol": config.tol, "ipopt.print_level": 5 if config.verbose else 0,
             "print_time": False, "ipopt.sb": "yes",
+            # Bounds on single variables go to IPOPT as bounds, which no iterate leaves.
+            "detect_simple_bounds": True,
             # Iterates strictly inside the bounds: the FMUs refuse an excitation above 1.
             "ipopt.bound_relax_factor": 0.0}
     opti.solver("ipopt", opts)
