@@ -179,7 +179,8 @@ def optimal_control(p, a):
                   f"{1000 * check['rebound_difference_m']:+.3f} mm, "
                   f"{1000 * check['contact_time_difference_s']:+.3f} ms)")
     if not figure:
-        print("optimum.png not drawn: matplotlib is not installed", file=sys.stderr)
+        print("optimum.png not drawn (matplotlib is not installed): optimum.svg is the figure",
+              file=sys.stderr)
     print(f"wrote {', '.join(str(a.out / f) for f in oc.FILES if (a.out / f).exists())}")
     return 0
 

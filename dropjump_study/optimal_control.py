@@ -488,13 +488,13 @@ def _solve(casadi, config, system, guess, summary, record):
 
 # --- writing ---------------------------------------------------------------------------------
 
-FILES = ("optimum.json", "controls.csv", "trajectory.csv", "optimum.png")
+FILES = ("optimum.json", "controls.csv", "trajectory.csv", "optimum.svg", "optimum.png")
 
 
 def write(result, out, check=None):
     """optimum.json, controls.csv (the excitation's nodes), trajectory.csv (every collocation
-    point) and optimum.png into `out`; nothing else there is touched. Whether the figure was
-    drawn (it needs matplotlib)."""
+    point), the figure optimum.svg and, where matplotlib is installed, optimum.png into
+    `out`; nothing else there is touched. Whether the PNG was drawn."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     traj = result["trajectory"]
@@ -515,7 +515,80 @@ def write(result, out, check=None):
     for row in zip(*(traj[n] for n in names)):
         w.writerow([repr(float(v)) for v in row])
     (out / "trajectory.csv").write_text(text.getvalue())
+    (out / "optimum.svg").write_text(svg_figure(result))
     return _figure(result, out / "optimum.png")
+
+
+def _title(result):
+    state = "" if result["success"] else f" (NOT optimal: {result['ipopt_status']})"
+    return (f"Optimal excitation, {result['scenario']} scenario, N = {result['nodes']}: rebound "
+            f"{result['rebound_height_m'] * 100:.2f} cm, contact {result['contact_time_s']:.4f} s"
+            f"{state}")
+
+
+def svg_figure(result):
+    """The figure of u(t), the activation and F_MT as SVG text: two panels over the contact
+    time, with axes, ticks and labels (no plotting package needed)."""
+    from xml.sax.saxutils import escape
+
+    traj = result["trajectory"]
+    t = np.array(traj["time"]) * 1000
+    nodes = [tuple(map(float, p.split(":"))) for p in result["excitation"].split(",")]
+    force = np.array(traj["F_MT"]) / 1000
+    bound = result["constraints"]["max_F_MT_N"]
+    width, height, left, right = 720, 560, 70, 20
+    t_max = max(t[-1], 1e-9)
+    f_max = max(force.max(), (bound or 0) / 1000) * 1.1 or 1.0
+    panels = [(50, 270, 0.0, 1.05, "excitation, activation [1]"),
+              (310, 510, 0.0, f_max, "F_MT, one leg [kN]")]
+    out = [f'<svg xmlns="http://www.w3.org/2000/svg" width="{width}" height="{height}" '
+           f'font-family="DejaVu Sans, sans-serif" font-size="12">',
+           f'<rect width="{width}" height="{height}" fill="white"/>',
+           f'<text x="{width / 2}" y="25" text-anchor="middle" font-size="13">'
+           f'{escape(_title(result))}</text>']
+
+    def xy(panel, x, y):
+        top, bottom, lo, hi, _ = panel
+        px = left + (x / t_max) * (width - left - right)
+        py = bottom - (y - lo) / (hi - lo) * (bottom - top)
+        return f"{px:.2f},{py:.2f}"
+
+    def line(panel, xs, ys, colour, dash=""):
+        points = " ".join(xy(panel, x, y) for x, y in zip(xs, ys))
+        style = f' stroke-dasharray="{dash}"' if dash else ""
+        out.append(f'<polyline points="{points}" fill="none" stroke="{colour}" '
+                   f'stroke-width="1.5"{style}/>')
+
+    for panel in panels:
+        top, bottom, lo, hi, label = panel
+        out.append(f'<rect x="{left}" y="{top}" width="{width - left - right}" '
+                   f'height="{bottom - top}" fill="none" stroke="black"/>')
+        out.append(f'<text transform="translate(18,{(top + bottom) / 2}) rotate(-90)" '
+                   f'text-anchor="middle">{escape(label)}</text>')
+        for y in np.linspace(lo, hi, 6):
+            px, py = xy(panel, 0, y).split(",")
+            out.append(f'<text x="{float(px) - 6}" y="{float(py) + 4}" '
+                       f'text-anchor="end">{y:.2g}</text>')
+        for x in np.linspace(0, t_max, 6):
+            px, py = xy(panel, x, lo).split(",")
+            out.append(f'<line x1="{px}" y1="{py}" x2="{px}" y2="{float(py) + 4}" '
+                       f'stroke="black"/>')
+            out.append(f'<text x="{px}" y="{float(py) + 17}" text-anchor="middle">'
+                       f'{x:.0f}</text>')
+    line(panels[0], [p[0] * 1000 for p in nodes], [p[1] for p in nodes], "#1f77b4")
+    line(panels[0], t, traj["activationState"], "#ff7f0e")
+    line(panels[1], t, force, "#d62728")
+    if bound:
+        line(panels[1], [0, t_max], [bound / 1000] * 2, "grey", "5,4")
+    for i, (text, colour) in enumerate([("excitation u (nodes)", "#1f77b4"),
+                                        ("activation", "#ff7f0e")]):
+        out.append(f'<text x="{left + 10}" y="{68 + 16 * i}" fill="{colour}">{text}</text>')
+    out.append(f'<text x="{left + 10}" y="328" fill="#d62728">F_MT'
+               + (' (dashed: the bound)' if bound else '') + '</text>')
+    out.append(f'<text x="{left + (width - left - right) / 2}" y="545" '
+               f'text-anchor="middle">time from contact [ms]</text>')
+    out.append("</svg>")
+    return "\n".join(out) + "\n"
 
 
 def _figure(result, path):
@@ -543,10 +616,7 @@ def _figure(result, path):
     b.set_ylabel("F_MT [kN]")
     b.set_xlabel("time from contact [ms]")
     b.legend(loc="best")
-    state = "" if result["success"] else f" — NOT optimal ({result['ipopt_status']})"
-    a.set_title(f"Optimal excitation, {result['scenario']} scenario, N = {result['nodes']}: "
-                f"rebound {result['rebound_height_m'] * 100:.2f} cm, contact "
-                f"{result['contact_time_s']:.4f} s{state}", fontsize=9)
+    a.set_title(_title(result), fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
