@@ -55,6 +55,10 @@ TOO_LONG = {
                                                     "about 25 s) that needs a quiet machine; "
                                                     "test_dask_study.py checks the study",
     "FUZZ_SECONDS=600 bash scripts/test.sh": "every test with 10 min of fuzzing",
+    ".venv/bin/python benches/optimal_control.py": "a timing of the full collocation solve "
+                                                    "(15-60 s a Jacobian) that needs a quiet "
+                                                    "machine; test_optimal_control.py checks "
+                                                    "the study at N = 12",
 }
 
 PYTHON_NOT_RUN = {
