@@ -53,6 +53,9 @@ def main(argv=None):
                    help="the FMUs' Jacobians: their directional derivatives (fmu), CasADi's "
                         "finite differences (fd), or fmu where the model description declares "
                         "providesDirectionalDerivative (auto, the default)")
+    o.add_argument("--validate-derivatives", action="store_true",
+                   help="CasADi compares the FMUs' directional derivatives with its finite "
+                        "differences (validate_forward; with fmu Jacobians)")
     o.add_argument("--max-force", type=float, metavar="N",
                    help="bound on F_MT per leg [N] (default: the scenario's, 6000 for physical; "
                         "none for thesis)")
@@ -126,7 +129,8 @@ def optimal_control(p, a):
             p.error(f"--guess {a.guess}: u must be in [0, 1] and times increasing")
     config = oc.Config(fmus=a.fmus.resolve(), binary=a.binary.resolve(), scenario=a.scenario,
                        nodes=a.nodes, substeps=a.substeps, settings=settings,
-                       jacobian=a.jacobian, guess=a.guess, max_iter=a.max_iter, tol=a.tol,
+                       jacobian=a.jacobian, validate_derivatives=a.validate_derivatives,
+                       guess=a.guess, max_iter=a.max_iter, tol=a.tol,
                        max_force=a.max_force, verbose=a.verbose)
     try:
         oc.resolve(config.fmus, oc.run_settings(config))

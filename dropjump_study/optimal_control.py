@@ -32,7 +32,6 @@ import csv
 import io
 import json
 import math
-import shutil
 import subprocess
 import tempfile
 import time
@@ -74,6 +73,7 @@ class Config:
     substeps: int = 2
     settings: list = field(default_factory=list)  # the user's --set, [(NAME, VALUE)]
     jacobian: str = "auto"  # auto | fmu | fd
+    validate_derivatives: bool = False  # CasADi compares the FMU's with finite differences
     guess: str | None = None  # an excitation in --excitation form
     max_iter: int = 3000
     tol: float = 1e-8
@@ -201,7 +201,9 @@ class System:
         for dae, c in ((leg, "leg"), (muscle, "muscle")):
             for name, value in params[c].items():
                 dae.set(name, value)
-        opts = {c: {"uses_directional_derivatives": use[c], "enable_fd": not use[c]}
+        # Without the FMU's derivatives, CasADi's FmuFunction takes its own finite differences.
+        opts = {c: {"uses_directional_derivatives": use[c],
+                    "validate_forward": bool(use[c] and config.validate_derivatives)}
                 for c in COMPONENTS}
         self.leg_ode = leg.create("leg_ode", ["x", "u"], ["ode"], opts["leg"])
         self.leg_out = leg.create("leg_y", ["x", "u"], ["y"], opts["leg"])
@@ -325,8 +327,7 @@ def solve(config, guess=None, system=None):
 
     guess = guess or config.guess or default_guess(config.scenario)
     with tempfile.TemporaryDirectory(prefix="optimal-control-") as work:
-        own = system is None
-        if own:
+        if system is None:
             system = System(config, work)
         summary, record, _ = cli_run(config, guess, Path(work) / "guess")
         return _solve(casadi, config, system, guess, summary, record)

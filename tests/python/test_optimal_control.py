@@ -266,3 +266,22 @@ def test_a_multi_start_runs_its_starts_as_dask_tasks(binary, tmp_path):
                key=lambda s: s["rebound_height_m"])
     assert result["rebound_height_m"] == best["rebound_height_m"]
     assert done.returncode == 0, done.stderr
+
+
+def test_the_centre_of_mass_velocity_from_e_pot_is_the_legs_own_at_lift_off(binary, tmp_path):
+    """v_com = (dE_pot/dθ1) ω1 / (g M), which the problem's objective uses, equals the leg's
+    own v_takeoff_com (Leg::vertical_velocities) at the lift-off state the CLI recorded."""
+    import tempfile
+
+    done, summary = cli_dropjump(tmp_path, "--scenario", "physical")
+    assert summary["contact_time_s"] is not None, done.stderr
+    record = np.genfromtxt(tmp_path / "dropjump.csv", delimiter=",", names=True)
+    last = record[-1]
+    assert last["liftOff"] == 1 and last["v_takeoff_com"] > 0.5
+    with tempfile.TemporaryDirectory() as work:
+        system = oc.System(oc.Config(fmus=FMUS, binary=BINARY), work)
+        x = [last[n] if n in ("theta1", "omega1") else 0.0 for n in oc.STATES]
+        v = float(system.v_com(x))
+    # The record keeps 11 significant digits of θ1, ω1 and v_takeoff_com.
+    assert v == pytest.approx(last["v_takeoff_com"], rel=1e-9)
+    assert v * v / (2 * 9.81) == pytest.approx(summary["rebound_height_m"], rel=1e-8)
