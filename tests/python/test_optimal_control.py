@@ -161,7 +161,8 @@ def test_a_small_solve_succeeds_inside_its_constraints_by_fmpys_evaluation(physi
     assert 0.15 <= result["contact_time_s"] <= 0.35
     measured(f"optimal-control N = 12 (4 substeps): {result['ipopt_status']}, "
              f"{result['iterations']} iterations, {result['solve_time_s']:.1f} s; rebound "
-             f"{100 * result['rebound_height_m']:.3f} cm, contact {result['contact_time_s']:.4f} s; "
+             f"{100 * result['rebound_height_m']:.3f} cm, "
+             f"contact {result['contact_time_s']:.4f} s; "
              f"by fmpy: lowest foot {math.degrees(got['footAngle'].min()):.3f}°, peak F_MT "
              f"{got['F_MT'].max():.1f} N, GRF(t_f) {got['GRF'][-1]:.1e} N")
 
@@ -194,8 +195,22 @@ def test_optimum_json_names_the_jacobians_the_model_descriptions_allow(physical)
         declared = oc.provides_directional_derivative(FMUS / fmu)
         assert result["jacobians"][c] == ("FMU directional derivatives" if declared
                                           else "CasADi finite differences"), c
-    assert set(["optimum.json", "controls.csv", "trajectory.csv"]) <= \
+    assert {"optimum.json", "controls.csv", "trajectory.csv", "optimum.svg"} <= \
         {p.name for p in physical[0].iterdir()}
+
+
+def test_the_figure_draws_u_the_activation_and_f_mt_over_the_contact(physical):
+    import xml.etree.ElementTree as ET
+
+    out, result, _ = physical
+    svg = ET.parse(out / "optimum.svg").getroot()
+    lines = [e for e in svg.iter() if e.tag.endswith("polyline")]
+    assert len(lines) == 4, "u, activation, F_MT and its bound"
+    u_line = [tuple(map(float, p.split(","))) for p in lines[0].get("points").split()]
+    assert len(u_line) == result["nodes"]
+    text = " ".join(e.text or "" for e in svg.iter() if e.tag.endswith("text"))
+    assert "F_MT" in text and "activation" in text
+    assert f"{100 * result['rebound_height_m']:.2f} cm" in text
 
 
 def test_the_thesis_scenario_with_lift_off_reproduces_and_is_no_worse_than_full_excitation(
