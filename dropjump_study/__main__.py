@@ -111,6 +111,8 @@ def optimal_control(p, a):
         p.error(f"--starts {a.starts}: at least 1")
     if a.max_iter < 1 or not a.tol > 0:
         p.error("--max-iter must be at least 1 and --tol positive")
+    if a.out.exists() and not a.out.is_dir():
+        p.error(f"--out {a.out}: exists and is not a folder")
     if a.max_force is not None and not a.max_force > 0:
         p.error(f"--max-force {a.max_force}: must be positive")
     settings = []
