@@ -56,6 +56,9 @@ def main(argv=None):
     o.add_argument("--validate-derivatives", action="store_true",
                    help="CasADi compares the FMUs' directional derivatives with its finite "
                         "differences (validate_forward; with fmu Jacobians)")
+    o.add_argument("--smoothing", type=float, default=0.01, metavar="W",
+                   help="subtract W · Σ (u[i+1] - u[i])² [cm] from the rebound in the objective "
+                        "(default 0.01; 0: the rebound alone)")
     o.add_argument("--max-force", type=float, metavar="N",
                    help="bound on F_MT per leg [N] (default: the scenario's, 6000 for physical; "
                         "none for thesis)")
@@ -111,6 +114,8 @@ def optimal_control(p, a):
         p.error(f"--starts {a.starts}: at least 1")
     if a.max_iter < 1 or not a.tol > 0:
         p.error("--max-iter must be at least 1 and --tol positive")
+    if not a.smoothing >= 0:
+        p.error(f"--smoothing {a.smoothing}: must be 0 or more")
     if a.out.exists() and not a.out.is_dir():
         p.error(f"--out {a.out}: exists and is not a folder")
     if a.max_force is not None and not a.max_force > 0:
@@ -133,7 +138,7 @@ def optimal_control(p, a):
                        nodes=a.nodes, substeps=a.substeps, settings=settings,
                        jacobian=a.jacobian, validate_derivatives=a.validate_derivatives,
                        guess=a.guess, max_iter=a.max_iter, tol=a.tol,
-                       max_force=a.max_force, verbose=a.verbose)
+                       max_force=a.max_force, smoothing=a.smoothing, verbose=a.verbose)
     try:
         oc.resolve(config.fmus, oc.run_settings(config))
         oc.check_jacobian_choice(config)
@@ -176,8 +181,10 @@ def optimal_control(p, a):
           f"peak F_MT {result['peak_F_MT_N']:.0f} N; Jacobians: "
           + ", ".join(f"{k} {v}" for k, v in result["jacobians"].items()))
     if check is not None:
-        if "error" in check:
-            print(f"the optimum through dropjump-fmu dropjump: {check['error']}", file=sys.stderr)
+        if check.get("rebound_height_m") is None:
+            print("the optimum does not reproduce: through dropjump-fmu dropjump it does not "
+                  f"lift off: {check.get('stopped') or check.get('error')}", file=sys.stderr)
+            return 1
         else:
             print(f"through dropjump-fmu dropjump (h = 1e-4 s): rebound "
                   f"{100 * check['rebound_height_m']:.3f} cm, contact "

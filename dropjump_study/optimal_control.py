@@ -54,6 +54,10 @@ U_MIN, U_MAX = 0.01, 1.0
 # follows it, never reaches the FMU's clamp at 1 (a kink, and a second active bound beside u's
 # where the optimum is full excitation).
 U_TOP = 1.0 - 1e-6
+# The heel's margin [rad]: footAngle ≥ 0.01° at the collocation points, so that the
+# co-simulation of the optimum, which differs from the collocation by 1e-5° or so and sees the
+# foot between the points too, does not touch the ground (heel contact ends its run).
+HEEL_MARGIN = math.radians(0.01)
 THETA_STEP = 1e-5  # [rad], the central difference of E_pot
 GRF_PROBE = 1000.0  # [N], the second F_MT the ground reaction is evaluated at
 COMPONENTS = {"leg": "FootShank.fmu", "muscle": "MusculotendonUnit.fmu"}
@@ -78,6 +82,7 @@ class Config:
     max_iter: int = 3000
     tol: float = 1e-8
     max_force: float | None = None  # None: the scenario's
+    smoothing: float = 0.01  # weight [cm] of Σ (u_{i+1} − u_i)² in the objective
     verbose: bool = False
 
 
@@ -359,8 +364,10 @@ def _solve(casadi, config, system, guess, summary, record):
     scale = casadi.DM(STATE_SCALE)
     x = casadi.repmat(scale, 1, k + 1) * z
     xc = casadi.repmat(scale, 1, k) * zc
-    u_mesh = casadi.DM(_interp_matrix(tau_nodes, tau_mesh)) @ u
-    u_mid = casadi.DM(_interp_matrix(tau_nodes, tau_mid)) @ u
+    # Sparse, so that each point's u depends on its two nodes only (a dense matrix would make
+    # every point depend on every node, and the Jacobian's colouring N times as costly).
+    u_mesh = casadi.sparsify(casadi.DM(_interp_matrix(tau_nodes, tau_mesh))) @ u
+    u_mid = casadi.sparsify(casadi.DM(_interp_matrix(tau_nodes, tau_mid))) @ u
 
     rhs = system.rhs.map(2 * k + 1)
     dx_all, sig_all = rhs(casadi.horzcat(x, xc), casadi.horzcat(u_mesh.T, u_mid.T))
@@ -382,7 +389,7 @@ def _solve(casadi, config, system, guess, summary, record):
     opti.subject_to(x[i["W_CE"], 0] == 0)
     opti.subject_to(f[i["lambda_CE"], 0] == 0)
     # Path constraints at every point; lift-off at t_f.
-    opti.subject_to(sig["footAngle"] >= 0)
+    opti.subject_to(sig["footAngle"] >= HEEL_MARGIN)
     opti.subject_to(sig["GRF"][:k] / 1000 >= 0)
     opti.subject_to(sig["GRF"][k + 1:] / 1000 >= 0)
     opti.subject_to(sig["GRF"][k] / 1000 == 0)
@@ -399,7 +406,9 @@ def _solve(casadi, config, system, guess, summary, record):
     v_com = system.v_com(x[:, k])
     opti.subject_to(v_com >= 0)
     height = v_com ** 2 / (2 * system.g)
-    opti.minimize(-100 * height)  # cm
+    # In cm, less an optional penalty on the excitation's steps between nodes: the rebound
+    # hardly depends on u's fast wiggles, which the 10 ms activation filters out.
+    opti.minimize(-100 * height + config.smoothing * casadi.sumsqr(casadi.diff(u)))
 
     # The initial guess: the CLI's run of the guess schedule.
     points = scenarios.parse_schedule(guess)
@@ -472,12 +481,13 @@ def _solve(casadi, config, system, guess, summary, record):
         "scenario": config.scenario,
         "settings": [f"{a}={b}" for a, b in config.settings],
         "nodes": n,
+        "smoothing": config.smoothing,
         "substeps": m,
         "collocation": "Hermite-Simpson (separated)",
         "jacobians": system.jacobians,
         "initial_guess": guess,
         "constraints": {"contact_time_s": list(tf_range), "max_F_MT_N": max_force,
-                        "max_tendon_strain": max_strain, "min_footAngle_rad": 0.0,
+                        "max_tendon_strain": max_strain, "min_footAngle_rad": HEEL_MARGIN,
                         "min_GRF_N": 0.0},
         "trajectory": {
             "time": t_all.tolist(), "u": u_all.tolist(),
