@@ -12,11 +12,12 @@ problem evaluates the models only through them.
 The control is the excitation u(t), linear between N nodes evenly spread over the contact
 phase [0, t_f], in [0.01, 1]. The states are collocated by Hermite–Simpson (separated form;
 Betts 2010, §4.6; Kelly 2017, SIAM Review 59:849–904) on `substeps` intervals per control
-interval. Free t_f, ending at lift-off (GRF(t_f) = 0); path constraints footAngle ≥ 0,
-GRF ≥ 0, F_MT ≤ the scenario's peak force (6 kN per leg for `physical`) and, for `physical`,
-the tendon strain ≤ 8 % and t_f inside the contact-time range, as `dropjump-fmu optimize`
-constrains its schedules. Objective: the rebound height v²/(2g) of the centre of mass's
-vertical take-off velocity, as the leg's `rebound_height` defines it.
+interval. Free t_f, ending at lift-off (GRF(t_f) = 0); path constraints footAngle ≥ 0 (with
+a 0.01° margin), GRF ≥ 0, F_MT ≤ the scenario's peak force (6 kN per leg for `physical`) and,
+for `physical`, the tendon strain ≤ 8 % and t_f inside the contact-time range, as
+`dropjump-fmu optimize` constrains its schedules. Objective: the rebound height v²/(2g) of the
+centre of mass's vertical take-off velocity, as the leg's `rebound_height` defines it, less an
+optional small penalty on u's steps between nodes (`smoothing`).
 
 The centre of mass: the leg has no continuous output of its vertical velocity, but its
 potential energy `E_pot` is g · M · y_com (M the sum of its masses), so
