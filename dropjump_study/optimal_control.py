@@ -204,6 +204,10 @@ class System:
         leg = casadi.DaeBuilder("leg", dirs["leg"])
         muscle = casadi.DaeBuilder("muscle", dirs["muscle"])
         leg.set_causality("liftOff", "local")  # a Boolean CasADi would read as a Real
+        # The leg's take-off outputs are discrete (set at lift-off): not functions the problem
+        # differentiates, so not among CasADi's outputs either.
+        for name in ("v_takeoff", "v_takeoff_com", "rebound_height"):
+            leg.set_causality(name, "local")
         for dae, c in ((leg, "leg"), (muscle, "muscle")):
             for name, value in params[c].items():
                 dae.set(name, value)
