@@ -62,6 +62,8 @@ HEEL_MARGIN = math.radians(0.01)
 THETA_STEP = 1e-5  # [rad], the central difference of E_pot
 GRF_PROBE = 1000.0  # [N], the second F_MT the ground reaction is evaluated at
 COMPONENTS = {"leg": "FootShank.fmu", "muscle": "MusculotendonUnit.fmu"}
+# t_f's range [s] where the scenario states none: the thesis' jump lifts off after 0.065 s.
+THESIS_CONTACT_TIME = (0.01, 1.0)
 SUCCESS = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 
 
@@ -301,6 +303,9 @@ def cli_run(config, excitation, out, extra=()):
     summary or None, its record as {column: array} or None, the completed process)."""
     args = [str(config.binary), "dropjump", "--fmus", str(config.fmus), "--out", str(out),
             "--scenario", config.scenario, "--excitation", excitation, *extra]
+    # Past the longest contact the problem allows (the physical scenario's 0.5 s already is).
+    if bounds(config)[0][1] >= scenarios.DURATION.get(config.scenario, 0.0):
+        args += ["--duration", repr(bounds(config)[0][1] + 0.05)]
     for name, value in config.settings:
         args += ["--set", f"{name}={value}"]
     done = subprocess.run(args, capture_output=True, text=True)
@@ -324,7 +329,7 @@ def bounds(config):
     if ranges:
         return (ranges["contact_time"], force if force is not None else ranges["peak_force"][1],
                 ranges["max_tendon_strain"])
-    return (0.01, 1.0), force, None
+    return THESIS_CONTACT_TIME, force, None
 
 
 # --- the problem -----------------------------------------------------------------------------

@@ -41,6 +41,9 @@ SETTINGS = {
 # `activation` input).
 EXCITATION = {"thesis": None, "physical": "0:0.3,0.12:0.3,0.125:1"}
 
+# The simulated time [s] of a scenario's run without --duration (scenario.rs `duration`).
+DURATION = {"thesis": 0.22, "physical": 0.5}
+
 # The published ranges (scenario.rs RANGES) the physical scenario's runs must land in.
 RANGES = {
     "physical": {"contact_time": (0.15, 0.35), "peak_force": (1500.0, 6000.0),
