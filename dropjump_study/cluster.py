@@ -11,7 +11,8 @@ def add_arguments(parser, required):
                        help="start a LocalCluster of N single-threaded worker processes")
     where.add_argument("--scheduler", metavar="ADDRESS",
                        help="an existing cluster's scheduler, e.g. tcp://HOST:8786 (its "
-                            "workers need the binary and the FMUs at the same paths)")
+                            "workers need the binary and the FMUs at the same paths, and "
+                            "dropjump_study importable, e.g. PYTHONPATH=the checkout)")
 
 
 def check_arguments(parser, args):
