@@ -56,7 +56,7 @@ TOO_LONG = {
                                                     "test_dask_study.py checks the study",
     "FUZZ_SECONDS=600 bash scripts/test.sh": "every test with 10 min of fuzzing",
     ".venv/bin/python benches/optimal_control.py": "a timing of the full collocation solve "
-                                                    "(15-60 s a Jacobian) that needs a quiet "
+                                                    "(2-20 s for each Jacobian) that needs a quiet "
                                                     "machine; test_optimal_control.py checks "
                                                     "the study at N = 12",
 }
