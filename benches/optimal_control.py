@@ -4,9 +4,10 @@ scenario's default schedule, with each Jacobian the FMUs allow: CasADi's finite 
 always, the FMUs' directional derivatives where both model descriptions declare them.
 Target: Solve_Succeeded in ≤ 60 s on this 2-core machine.
 
-    .venv/bin/python benches/optimal_control.py [NODES [SUBSTEPS]]   (after package)
+    .venv/bin/python benches/optimal_control.py [--nodes N] [--substeps M] [--fmus DIR]
 """
 
+import argparse
 import sys
 import tempfile
 import time
@@ -19,9 +20,13 @@ from dropjump_study import optimal_control as oc  # noqa: E402
 
 
 def main():
-    nodes = int(sys.argv[1]) if len(sys.argv) > 1 else 50
-    substeps = int(sys.argv[2]) if len(sys.argv) > 2 else 2
-    fmus, binary = REPO / "fmus", REPO / "target/release/dropjump-fmu"
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--nodes", type=int, default=50)
+    p.add_argument("--substeps", type=int, default=2)
+    p.add_argument("--fmus", type=Path, default=REPO / "fmus", help="the FMI 2.0 FMUs")
+    a = p.parse_args()
+    nodes, substeps, fmus = a.nodes, a.substeps, a.fmus.resolve()
+    binary = REPO / "target/release/dropjump-fmu"
     modes = ["fd"]
     if all(oc.provides_directional_derivative(fmus / f) for f in oc.COMPONENTS.values()):
         modes.append("fmu")

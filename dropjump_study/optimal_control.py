@@ -203,6 +203,14 @@ class System:
         dirs = {c: str(fmpy.extract(str(Path(config.fmus) / f), unzipdir=str(Path(workdir) / c)))
                 for c, f in COMPONENTS.items()}
         self.dirs = dirs
+        # CasADi 3.8.2 takes an FMU's directional derivatives wherever the model description
+        # declares them, `uses_directional_derivatives` False or not (its Jacobian function is
+        # built without that option), so its finite differences are forced by the declaration.
+        for c in COMPONENTS:
+            if not use[c]:
+                md = Path(dirs[c]) / "modelDescription.xml"
+                md.write_text(md.read_text().replace('providesDirectionalDerivative="true"',
+                                                     'providesDirectionalDerivative="false"'))
         leg = casadi.DaeBuilder("leg", dirs["leg"])
         muscle = casadi.DaeBuilder("muscle", dirs["muscle"])
         leg.set_causality("liftOff", "local")  # a Boolean CasADi would read as a Real
@@ -275,9 +283,10 @@ class System:
         force = ym["F_MT"]
         ode_l = self.leg_ode(xl, force)
         # The ground reaction is affine in F_MT (θ̈1 is, and GRF is linear in θ̈1). It is
-        # evaluated at F_MT = 0 and 1 kN and interpolated, since FootShank's ModelStructure
-        # lists no dependency of GRF on F_MT (true at a co-simulation communication point, not
-        # in model exchange): through the FMU's own F_MT, CasADi's Jacobian would miss it.
+        # evaluated at F_MT = 0 and 1 kN and interpolated, so that its derivative in F_MT does
+        # not rest on FootShank's ModelStructure: CasADi takes the declared dependencies as the
+        # Jacobian's sparsity, and a list without F_MT (right at a co-simulation communication
+        # point, not in model exchange) makes ∂GRF/∂F_MT a structural 0.
         grf = free["GRF"] + force / GRF_PROBE * (y_leg(GRF_PROBE)["GRF"] - free["GRF"])
         dx = dict(zip(self.leg_x, casadi.vertsplit(ode_l)))
         dx.update(zip(self.muscle_x, casadi.vertsplit(ode_m)))
