@@ -300,3 +300,29 @@ def test_the_centre_of_mass_velocity_from_e_pot_is_the_legs_own_at_lift_off(bina
     # The record keeps 11 significant digits of θ1, ω1 and v_takeoff_com.
     assert v == pytest.approx(last["v_takeoff_com"], rel=1e-9)
     assert v * v / (2 * 9.81) == pytest.approx(summary["rebound_height_m"], rel=1e-8)
+
+
+def test_fd_and_fmu_jacobians_are_what_they_say(tmp_path):
+    """With FMUs that declare directional derivatives, --jacobian fmu gives the coupled
+    right-hand side's Jacobian to 1e-6 of a central difference of our own, and --jacobian fd
+    gives CasADi's finite differences: not the same numbers (CasADi would otherwise use the
+    declared derivatives either way)."""
+    import casadi
+
+    if not all(oc.provides_directional_derivative(FMUS / f) for f in oc.COMPONENTS.values()):
+        pytest.skip("the FMUs declare no directional derivatives")
+    x = np.array([0.9, -3.0, 0.75, 0.4, 1.0])
+    u = 0.5
+    jac = {}
+    for mode in ("fd", "fmu"):
+        system = oc.System(oc.Config(fmus=FMUS, binary=BINARY, jacobian=mode), tmp_path / mode)
+        dx, sig = system.rhs(x, u)
+        jac[mode] = np.array(casadi.densify(system.rhs.jacobian()(x, u, dx, sig)[0]))
+        if mode == "fmu":
+            for j, step in enumerate(1e-6 * oc.STATE_SCALE):
+                e = np.zeros(5)
+                e[j] = step
+                central = (np.array(system.rhs(x + e, u)[0]) - np.array(system.rhs(x - e, u)[0]))
+                central = central.ravel() / (2 * step)
+                assert np.allclose(jac["fmu"][:, j], central, rtol=1e-6, atol=1e-6), j
+    assert not np.array_equal(jac["fd"], jac["fmu"])
