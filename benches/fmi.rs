@@ -121,10 +121,59 @@ fn fmi3_and_model_exchange(c: &mut Criterion) {
         },
     );
     unsafe { fmi2FreeInstance(m) };
+    jacobian(c);
     c.bench_function(
         "model exchange drop jump 0.22 s, DP5(4) tolerance 1e-8",
         |b| b.iter(|| black_box(model_exchange_drop_jump(0.22, 1, 1e-8, |_, _| {}))),
     );
+}
+
+/// The full Jacobian of the muscle's model-exchange right-hand side (3 derivatives × 3 states
+/// and 3 inputs) through fmi2GetDirectionalDerivative, one known at a time as a master's
+/// Jacobian does, after new states: issue 19 asks it to cost at most 3 evaluations of the
+/// right-hand side ("set states, get derivatives" above).
+fn jacobian(c: &mut Criterion) {
+    use dropjump_fmu::fmu::musculotendon_unit::interface::vr;
+    let m = model_exchange_muscle();
+    let mut x = [0.0; 3];
+    unsafe { fmi2GetContinuousStates(m, x.as_mut_ptr(), 3) };
+    let unknowns = [vr::DER_LAMBDA_CE, vr::DER_ACTIVATIONSTATE, vr::DER_W_CE];
+    let knowns = [
+        vr::LAMBDA_CE,
+        vr::ACTIVATIONSTATE,
+        vr::W_CE,
+        vr::L_MT,
+        vr::ACTIVATION,
+        vr::EXCITATION,
+    ];
+    let mut columns = [[0.0; 3]; 6];
+    let mut k = 0u32;
+    c.bench_function(
+        "MusculotendonUnit model exchange: set states, full 3x6 Jacobian",
+        |b| {
+            b.iter(|| {
+                k = k.wrapping_add(1);
+                let mut y = x;
+                y[0] += 1e-9 * (k % 64) as f64;
+                let mut s = unsafe { fmi2SetContinuousStates(m, y.as_ptr(), 3) };
+                for (column, known) in columns.iter_mut().zip(&knowns) {
+                    s |= unsafe {
+                        fmi2GetDirectionalDerivative(
+                            m,
+                            unknowns.as_ptr(),
+                            3,
+                            known,
+                            1,
+                            &1.0,
+                            column.as_mut_ptr(),
+                        )
+                    };
+                }
+                black_box((s, columns))
+            })
+        },
+    );
+    unsafe { fmi2FreeInstance(m) };
 }
 
 fn coupled(c: &mut Criterion) {

@@ -1,5 +1,5 @@
 //! The benchmarks' workloads once each, for instruction counts:
-//! `valgrind --tool=callgrind target/release/examples/profile mt|me|jump4|jump3`, or
+//! `valgrind --tool=callgrind target/release/examples/profile mt|me|jac|jump4|jump3`, or
 //! `perf record target/release/examples/profile jump4 500` for where the cycles go.
 
 use dropjump_testkit::workloads;
@@ -41,6 +41,47 @@ fn model_exchange_evaluations(n: u32) {
     unsafe { fmi2FreeInstance(m) };
 }
 
+/// 10 000 full Jacobians of the muscle's model-exchange right-hand side (3 derivatives by 3
+/// states and 3 inputs), a directional derivative per column after new states, as the
+/// benchmark makes them.
+#[inline(never)]
+fn model_exchange_jacobians(n: u32) {
+    use dropjump_fmu::fmu::musculotendon_unit::interface::vr;
+    let m = workloads::model_exchange_muscle();
+    let mut x = [0.0; 3];
+    unsafe { fmi2GetContinuousStates(m, x.as_mut_ptr(), 3) };
+    let unknowns = [vr::DER_LAMBDA_CE, vr::DER_ACTIVATIONSTATE, vr::DER_W_CE];
+    let knowns = [
+        vr::LAMBDA_CE,
+        vr::ACTIVATIONSTATE,
+        vr::W_CE,
+        vr::L_MT,
+        vr::ACTIVATION,
+        vr::EXCITATION,
+    ];
+    let mut column = [0.0; 3];
+    for k in 0..n {
+        let mut y = x;
+        y[0] += 1e-9 * (k % 64) as f64;
+        assert_eq!(unsafe { fmi2SetContinuousStates(m, y.as_ptr(), 3) }, 0);
+        for known in &knowns {
+            let s = unsafe {
+                fmi2GetDirectionalDerivative(
+                    m,
+                    unknowns.as_ptr(),
+                    3,
+                    known,
+                    1,
+                    &1.0,
+                    column.as_mut_ptr(),
+                )
+            };
+            assert_eq!(s, 0);
+        }
+    }
+    black_box(column);
+}
+
 fn main() {
     // A second argument repeats the workload, for sampling profilers.
     let repeat: usize = std::env::args()
@@ -51,8 +92,9 @@ fn main() {
             Some("mt") => muscle_steps(10_000),
             Some("jump4") => println!("{}", black_box(drop_jump(2200, 1e-4)).to_degrees()),
             Some("me") => model_exchange_evaluations(10_000),
+            Some("jac") => model_exchange_jacobians(10_000),
             Some("jump3") => println!("{}", black_box(drop_jump(220, 1e-3)).to_degrees()),
-            _ => eprintln!("usage: profile mt|me|jump4|jump3 [repeat]"),
+            _ => eprintln!("usage: profile mt|me|jac|jump4|jump3 [repeat]"),
         }
     }
 }

@@ -10,7 +10,7 @@ use dropjump_physics::curves::{Curve, ForceLength, ParallelElastic, SeriesElasti
 use dropjump_physics::musculotendon::{
     balanced_configuration, configuration, isometric_equilibrium, ActivationDynamics,
     Configuration, EquilibriumError, LinearInput, Musculotendon, OutOfDomainReason, Parameters,
-    FIBRE_OVERSTRETCH, MAX_LENGTH_RATE, MIN_ACTIVATION, TENDON_FAILURE_STRAIN,
+    Tangent, FIBRE_OVERSTRETCH, MAX_LENGTH_RATE, MIN_ACTIVATION, TENDON_FAILURE_STRAIN,
 };
 use dropjump_physics::ode::{Integrator, QuickTrials};
 
@@ -59,6 +59,9 @@ pub struct MusculotendonUnit {
     jump_from: Option<f64>,
     /// The last solved configuration that had an output not finite (see `configuration`).
     unfit: Configuration,
+    /// The tangents of unit changes of λ_MT, λ_CE and the activation at a configuration and
+    /// parameters: a Jacobian's columns, one directional derivative each, share them.
+    tangents: Option<(Configuration, Parameters, [Tangent; 3])>,
 }
 
 /// What a configuration depends on besides activation and λ_CE (which it holds): l_MT now
@@ -515,6 +518,7 @@ impl Model for MusculotendonUnit {
             known: None,
             jump_from: None,
             unfit: Configuration::default(),
+            tangents: None,
         }
     }
 
@@ -928,7 +932,18 @@ impl Model for MusculotendonUnit {
                 (k_se * c.se_per_mt * d_mt - phi_cel * d_activation) / slope
             };
         }
-        let t = c.tangent(&p, d_mt, d_ce, d_activation);
+        let basis = match &self.tangents {
+            Some((at, with, basis)) if *at == c && *with == p => basis,
+            _ => {
+                let basis = [
+                    c.tangent(&p, 1.0, 0.0, 0.0),
+                    c.tangent(&p, 0.0, 1.0, 0.0),
+                    c.tangent(&p, 0.0, 0.0, 1.0),
+                ];
+                &self.tangents.insert((c, p, basis)).2
+            }
+        };
+        let t = Tangent::combine(basis, [d_mt, d_ce, d_activation]);
         let ce_rate = c.lambda_ce_rate(&p);
         let activation_rate = match &dynamics {
             Some(d) => {

@@ -83,6 +83,8 @@ pub struct Instance<M: Model> {
     returned_early: bool,
     /// Model exchange, FMI 3.0: time may not go back before the start or the last event.
     event_time: f64,
+    /// Which value references a derivative request may name, as bit sets.
+    jacobian_roles: derivatives::Roles,
     model: M,
 }
 
@@ -102,6 +104,7 @@ impl<M: Model> Instance<M> {
             early_return_allowed: false,
             returned_early: false,
             event_time: 0.0,
+            jacobian_roles: derivatives::Roles::of::<M>(interface, standard),
             model: M::new(),
         };
         if logging_on {

@@ -38,8 +38,9 @@ def fixtures(request, model, fmi):
     return request.getfixturevalue(name)
 
 
-def fmpy_evaluation(extracted, fmi, states, inputs, outputs):
-    """(derivatives by state name, outputs by name) from fmpy at `states` and `inputs`."""
+def fmpy_instance(extracted, fmi, states, inputs):
+    """(fmpy model exchange instance in Continuous-Time Mode at `states` and `inputs`,
+    value references by name, the states' names in order)."""
     md = extracted.model_description
     vr = {v.name: v.valueReference for v in md.modelVariables}
     order = [d.variable.derivative.name for d in md.derivatives]
@@ -64,8 +65,16 @@ def fmpy_evaluation(extracted, fmi, states, inputs, outputs):
     set_real([vr[n] for n in inputs], list(inputs.values()))
     n = len(order)
     x = (ctypes.c_double * n)(*[states[s] for s in order])
-    dx = (ctypes.c_double * n)()
     m.setContinuousStates(x, n)
+    return m, vr, order
+
+
+def fmpy_evaluation(extracted, fmi, states, inputs, outputs):
+    """(derivatives by state name, outputs by name) from fmpy at `states` and `inputs`."""
+    m, vr, order = fmpy_instance(extracted, fmi, states, inputs)
+    get_real = m.getReal if fmi == 2 else m.getFloat64
+    n = len(order)
+    dx = (ctypes.c_double * n)()
     if fmi == 2:
         m.getDerivatives(dx, n)
     else:
@@ -102,3 +111,52 @@ def test_casadi_evaluates_each_fmu_as_fmpy_does(request, model, fmi, measured):
     measured(f"CasADi {casadi.__version__} DaeBuilder, {model} FMI {fmi}.0: ode "
              f"{np.array2string(ode, precision=6)} equals fmpy's to 1e-13; "
              + ", ".join(f"{n} = {y[n]:.6g}" for n in OUTPUTS[model]))
+
+
+# A muscle point off the SE's floor force (the CE short of its isometric length, the SE
+# stretched), with activation dynamics' inputs inside their ranges.
+JACOBIAN_CASES = {
+    "muscle": ({"lambda_CE": 0.75, "activationState": 0.6, "W_CE": 1.0},
+               {"l_MT": 0.3028, "activation": 0.7, "excitation": 0.5}),
+    "leg": CASES["leg"],
+}
+
+
+@pytest.mark.parametrize("fmi", [2, 3])
+@pytest.mark.parametrize("model", ["muscle", "leg"])
+def test_casadi_uses_the_fmus_directional_derivatives(request, model, fmi, measured):
+    """CasADi's Jacobian of the FMU function is the FMU's own directional derivatives: equal
+    to what fmpy gets from fmi*GetDirectionalDerivative to 1e-13, which CasADi's finite
+    differences (about 1e-5 accurate here) could not be."""
+    extracted = fixtures(request, model, fmi)
+    states, inputs = JACOBIAN_CASES[model]
+    dae = casadi.DaeBuilder(f"{model}{fmi}j", str(extracted.unzipdir))
+    if model == "leg":
+        dae.set_causality("liftOff", "local")
+    u = [inputs.get(name, 0.0) for name in dae.u()]
+    x = [states[name] for name in dae.x()]
+    f = dae.create("f", ["x", "u"], ["ode"], {"uses_directional_derivatives": True})
+    jac = f.factory("J", f.name_in(), ["jac:ode:x", "jac:ode:u"])
+    jx, ju = (np.array(j) for j in jac(casadi.DM(x), casadi.DM(u)))
+
+    m, vr, order = fmpy_instance(extracted, fmi, states, inputs)
+    derivative_of = {d.variable.derivative.name: d.variable.name
+                     for d in extracted.model_description.derivatives}
+    unknowns = [vr[derivative_of[name]] for name in dae.x()]
+    largest = 0.0
+    for columns, knowns in ((jx, dae.x()), (ju, dae.u())):
+        for j, name in enumerate(knowns):
+            if fmi == 2:
+                column = m.getDirectionalDerivative(unknowns, [vr[name]], [1.0])
+            else:
+                column = m.getDirectionalDerivative(unknowns, [vr[name]], [1.0], len(unknowns))
+            column = np.array(column)
+            assert np.allclose(columns[:, j], column, rtol=1e-13, atol=1e-13 * np.abs(column).max()), \
+                (name, columns[:, j], column)
+            largest = max(largest, np.abs(column).max())
+    m.terminate()
+    m.freeInstance()
+    assert largest > 0.0
+    measured(f"CasADi {casadi.__version__}, {model} FMI {fmi}.0: Jacobian of ode "
+             f"({jx.shape[0]}x{jx.shape[1] + ju.shape[1]}) equals the FMU's directional "
+             f"derivatives to 1e-13")

@@ -523,6 +523,30 @@ pub struct Tangent {
     pub stored: (f64, f64, f64),
 }
 
+impl Tangent {
+    /// The tangent for changes `d` = (dλ_MT, dλ_CE, da) from the tangents of unit changes of
+    /// each (`basis`, [`Configuration::tangent`]): every tangent is linear in its changes.
+    pub fn combine(basis: &[Tangent; 3], d: [f64; 3]) -> Tangent {
+        let f = |g: fn(&Tangent) -> f64| {
+            g(&basis[0]) * d[0] + g(&basis[1]) * d[1] + g(&basis[2]) * d[2]
+        };
+        Tangent {
+            lambda_se: f(|t| t.lambda_se),
+            lambda_m: f(|t| t.lambda_m),
+            lambda_t: f(|t| t.lambda_t),
+            tendon_strain: f(|t| t.tendon_strain),
+            phi_t: f(|t| t.phi_t),
+            phi_se: f(|t| t.phi_se),
+            phi_pe: f(|t| t.phi_pe),
+            phi_ce: f(|t| t.phi_ce),
+            v_ce: f(|t| t.v_ce),
+            lambda_ce_rate: f(|t| t.lambda_ce_rate),
+            pennation: f(|t| t.pennation),
+            stored: (f(|t| t.stored.0), f(|t| t.stored.1), f(|t| t.stored.2)),
+        }
+    }
+}
+
 impl Configuration {
     /// The [`Tangent`] at this configuration for changes `d_mt` of λ_MT, `d_ce` of λ_CE and
     /// `d_activation` of the activation in use.

@@ -8,7 +8,74 @@ use super::*;
 use crate::layer::component::Jacobians;
 use crate::layer::variables::{Causality, Variability};
 
+/// The value references (below 64: all of this project's) a derivative request may name, as
+/// bit sets: the checks of every request in a few instructions, the messages only for a
+/// refused one.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Roles {
+    unknowns: u64,
+    inputs: u64,
+    states: u64,
+}
+
+impl Roles {
+    pub(super) fn of<M: Model>(interface: Interface, standard: Standard) -> Roles {
+        let info = M::info();
+        let me = interface == Interface::ModelExchange;
+        let bit = |vr: u32| if vr < 64 { 1u64 << vr } else { 0 };
+        let mut roles = Roles {
+            unknowns: 0,
+            inputs: 0,
+            states: 0,
+        };
+        for v in info.variables {
+            if v.kind != Kind::Real || v.variability != Variability::Continuous {
+                continue;
+            }
+            let state = info.states.contains(&v.vr);
+            if v.causality == Causality::Output
+                || (me && (state || info.derivatives.contains(&v.vr)))
+            {
+                roles.unknowns |= bit(v.vr);
+            }
+            if v.causality == Causality::Input {
+                roles.inputs |= bit(v.vr);
+            }
+            if me && state {
+                roles.states |= bit(v.vr);
+            }
+        }
+        if standard == Standard::Fmi3 {
+            for &(derivative, _) in info.input_derivatives {
+                roles.inputs |= bit(derivative);
+            }
+        }
+        roles
+    }
+}
+
+/// Whether every value reference of `vrs` is in the bit set `allowed`.
+fn all_in(vrs: &[u32], allowed: u64) -> bool {
+    vrs.iter().all(|&vr| vr < 64 && allowed & (1u64 << vr) != 0)
+}
+
 impl<M: Model> Instance<M> {
+    /// The checks every derivative request passes, fast; the slow ones name a refusal.
+    #[inline]
+    fn check_roles(&mut self, call: Call, unknowns: &[u32], knowns: &[u32]) -> Result<(), Status> {
+        let r = self.jacobian_roles;
+        let known = if self.phase == Phase::InitializationMode {
+            r.inputs
+        } else {
+            r.inputs | r.states
+        };
+        if all_in(unknowns, r.unknowns) && all_in(knowns, known) {
+            return Ok(());
+        }
+        self.check_unknowns(call, unknowns)?;
+        self.check_knowns(call, knowns)
+    }
+
     /// The variable behind a value reference of a derivative request, continuous and Real.
     fn continuous_real(
         &mut self,
@@ -33,6 +100,8 @@ impl<M: Model> Instance<M> {
         }
     }
 
+    #[cold]
+    #[inline(never)]
     fn check_unknowns(&mut self, call: Call, unknowns: &[u32]) -> Result<(), Status> {
         let me = self.interface == Interface::ModelExchange;
         let info = M::info();
@@ -58,6 +127,8 @@ impl<M: Model> Instance<M> {
         Ok(())
     }
 
+    #[cold]
+    #[inline(never)]
     fn check_knowns(&mut self, call: Call, knowns: &[u32]) -> Result<(), Status> {
         let states_known =
             self.interface == Interface::ModelExchange && self.phase != Phase::InitializationMode;
@@ -144,8 +215,7 @@ impl<M: Model> Jacobians for Instance<M> {
     ) -> Status {
         self.answer(|this| {
             this.allow(call)?;
-            this.check_unknowns(call, unknowns)?;
-            this.check_knowns(call, knowns)?;
+            this.check_roles(call, unknowns, knowns)?;
             this.check_lengths(call, knowns.len(), seed.len())?;
             this.check_lengths(call, unknowns.len(), out.len())?;
             this.check_seed(call, seed)?;
@@ -164,8 +234,7 @@ impl<M: Model> Jacobians for Instance<M> {
         const C: Call = Call::AdjointDerivative;
         self.answer(|this| {
             this.allow(C)?;
-            this.check_unknowns(C, unknowns)?;
-            this.check_knowns(C, knowns)?;
+            this.check_roles(C, unknowns, knowns)?;
             this.check_lengths(C, unknowns.len(), seed.len())?;
             this.check_lengths(C, knowns.len(), out.len())?;
             this.check_seed(C, seed)?;
