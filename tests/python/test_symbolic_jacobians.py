@@ -1,0 +1,457 @@
+"""The Jacobians of both FMUs' model-exchange interfaces against an independent symbolic model.
+
+symbolic_models.py writes both models' equations in CasADi's symbols from the thesis and
+docs/thesis-notes.md, so CasADi differentiates them exactly (the muscle's force balance through
+the implicit function theorem of casadi.rootfinder). At random points inside each model's
+domain, in both standards:
+
+- the FMU's values (state derivatives and outputs, through fmpy) equal the symbolic model's to
+  1e-10 of each variable's range: the symbolic model is the FMU's model;
+- central finite differences of the FMU's values equal the symbolic Jacobian to 1e-5: the
+  symbolic Jacobian is the derivative of what the FMU computes;
+- the FMU's own directional derivatives (fmi2GetDirectionalDerivative,
+  fmi3GetDirectionalDerivative) equal the symbolic Jacobian to 1e-9, and FMI 3.0's adjoint
+  derivatives its transpose (skipped while a model description does not provide them);
+- every nonzero of the symbolic Jacobian is a declared dependency in ModelStructure.
+
+Entries are compared relative to their size with an absolute floor: the largest effect any
+known has on that unknown over the points, in the unit of the entry's known (the row's scale).
+"""
+
+import ctypes
+import xml.etree.ElementTree as ET
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+from fmpy.fmi2 import FMU2Model
+from fmpy.fmi3 import FMU3Model
+
+import leg_reference
+import mtu_reference as ref
+import symbolic_models as sm
+from master import CALLBACKS
+
+POINTS = 20
+VALUE_TOLERANCE = 1e-10
+FD_TOLERANCE = 1e-5
+EXACT_TOLERANCE = 1e-9
+
+# (model, FMU parameters set in initialization mode): the thesis' settings and the additions.
+CASES = {
+    "muscle": {"muscle-thesis": {}, "muscle-activationDynamics": {"activationDynamics": True},
+               "muscle-pennated": {"pennation_opt": 0.2},
+               "muscle-pennated-activationDynamics": {"pennation_opt": 0.2,
+                                                      "activationDynamics": True}},
+    "leg": {"leg-thesis": {"torqueModel": 1}, "leg-virtualWork": {"torqueModel": 2}},
+}
+CASE_IDS = [(model, case) for model, cases in CASES.items() for case in cases]
+TORQUE_MODELS = {1: "thesis", 2: "virtualWork"}
+
+
+def fixture_name(model, fmi):
+    return {("muscle", 2): "fmu", ("muscle", 3): "fmu3",
+            ("leg", 2): "footshank", ("leg", 3): "footshank3"}[model, fmi]
+
+
+def symbolic(model, settings):
+    if model == "muscle":
+        return sm.Muscle(replace(sm.MuscleParameters(), **settings))
+    return sm.Leg(leg_reference.P, TORQUE_MODELS[settings["torqueModel"]])
+
+
+def names(model):
+    if model == "muscle":
+        return sm.MUSCLE_STATES, sm.MUSCLE_INPUTS, sm.MUSCLE_OUTPUTS
+    return sm.LEG_STATES, sm.LEG_INPUTS, sm.LEG_OUTPUTS
+
+
+# --- Points inside each model's domain -----------------------------------------------------------
+
+
+def muscle_point_inside(model, x, u):
+    """Away from every floor, clamp and kink, so that the Jacobian is the smooth branch's and a
+    finite difference of 1e-6 of a variable's scale stays on it."""
+    _, y = model.evaluate(x, u)
+    v = dict(zip(sm.MUSCLE_OUTPUTS, y))
+    ratio = v["phi_SE"] / (v["alpha"] * float(sm.phi_CEL(x[0])))
+    return (ref.LAMBDA_CE_MIN + 0.02 < x[0] < ref.LAMBDA_CE_MAX - 0.02
+            and 0.02 < ratio < 1.36  # v_CE inside (−2, 2.5), away from the clamp
+            and v["lambda_SE"] > sm.SE_FLOOR_END + 1e-3  # the SE above its floor
+            and v["epsilon_T"] > 1e-3  # the tendon on its quadratic
+            and abs(v["lambda_M"] - 1.0) > 1e-3)  # the PE's onset
+
+
+def muscle_points(model, rng, n=POINTS):
+    """l_MT around its start value, λ_CE around the isometric equilibrium, activations and
+    excitation in [0.05, 0.95] (inside the declared [0, 1] by more than a finite difference)."""
+    lam_start = sm.muscle_start_state(model.p)
+    points = []
+    while len(points) < n:
+        x = [lam_start + rng.uniform(-0.35, 0.35), rng.uniform(0.05, 0.95), rng.uniform(-5, 5)]
+        u = [rng.uniform(0.27, 0.33), rng.uniform(0.05, 0.95), rng.uniform(0.05, 0.95)]
+        if muscle_point_inside(model, x, u):
+            points.append((x, u))
+    return points
+
+
+def leg_points(rng, n=POINTS):
+    """θ1 over the contact (the foot from 2° to 66° above the ground), ω1 in [−10, 5] rad/s,
+    F_MT in [0, 8000] N."""
+    return [([rng.uniform(36.0, 100.0) * sm.DEG, rng.uniform(-10.0, 5.0)],
+             [rng.uniform(0.0, 8000.0)]) for _ in range(n)]
+
+
+def points(model, symbolic_model, seed):
+    rng = np.random.default_rng(seed)
+    if model == "muscle":
+        return muscle_points(symbolic_model, rng)
+    return leg_points(rng)
+
+
+# --- The FMU's model-exchange interface through fmpy ---------------------------------------------
+
+
+def interface_flags(extracted):
+    """(providesDirectionalDerivative(s), providesAdjointDerivatives) of ModelExchange, read from
+    the XML as the standard spells them (FMI 2.0 singular, FMI 3.0 plural)."""
+    root = ET.parse(Path(extracted.unzipdir) / "modelDescription.xml").getroot()
+    me = root.find("ModelExchange")
+    true = lambda name: me.get(name) in ("true", "1")  # noqa: E731
+    return (true("providesDirectionalDerivative") or true("providesDirectionalDerivatives"),
+            true("providesAdjointDerivatives"))
+
+
+class ModelExchange:
+    """One model-exchange instance in Continuous-Time Mode, variables by name; FMI 3.0's input
+    derivatives (der(l_MT), ...) are extra knowns, held at 0 unless perturbed."""
+
+    def __init__(self, extracted, fmi, parameters, model):
+        md = extracted.model_description
+        self.fmi = fmi
+        self.vr = {v.name: v.valueReference for v in md.modelVariables}
+        self.states, self.inputs, self.outputs = names(model)
+        order = tuple(d.variable.derivative.name for d in md.derivatives)
+        assert order == self.states, order
+        self.derivatives = tuple(d.variable.name for d in md.derivatives)
+        self.input_derivatives = tuple(v.name for v in md.modelVariables
+                                       if v.causality == "input" and v.derivative is not None)
+        cls = FMU2Model if fmi == 2 else FMU3Model
+        self.m = cls(guid=md.guid, modelIdentifier=md.modelExchange.modelIdentifier,
+                     unzipDirectory=extracted.unzipdir, instanceName="symbolic")
+        m = self.m
+        if fmi == 2:
+            m.instantiate(callbacks=CALLBACKS, loggingOn=True)
+            m.setupExperiment(startTime=0.0)
+        else:
+            m.instantiate(loggingOn=True)
+        m.enterInitializationMode()
+        for name, value in parameters.items():
+            if isinstance(value, bool):
+                m.setBoolean([self.vr[name]], [value])
+            elif name == "torqueModel":  # an Enumeration: Integer in FMI 2.0, Int64 in 3.0
+                (m.setInteger if fmi == 2 else m.setInt64)([self.vr[name]], [value])
+            else:
+                self.set_real([name], [value])
+        m.exitInitializationMode()
+        if fmi == 2:
+            m.newDiscreteStates()
+        else:
+            m.updateDiscreteStates()
+        m.enterContinuousTimeMode()
+        self.n = len(self.states)
+
+    def set_real(self, names_, values):
+        (self.m.setReal if self.fmi == 2 else self.m.setFloat64)(
+            [self.vr[n] for n in names_], list(values))
+
+    def get_real(self, names_):
+        return np.array((self.m.getReal if self.fmi == 2 else self.m.getFloat64)(
+            [self.vr[n] for n in names_]))
+
+    def set_point(self, x, u, input_derivatives=None):
+        self.set_real(self.inputs, u)
+        if self.input_derivatives:
+            self.set_real(self.input_derivatives,
+                          input_derivatives or [0.0] * len(self.input_derivatives))
+        self.m.setContinuousStates((ctypes.c_double * self.n)(*x), self.n)
+
+    def evaluate(self, x, u, input_derivatives=None):
+        """(state derivatives, outputs) at the state x and inputs u."""
+        self.set_point(x, u, input_derivatives)
+        dx = (ctypes.c_double * self.n)()
+        if self.fmi == 2:
+            self.m.getDerivatives(dx, self.n)
+        else:
+            self.m.getContinuousStateDerivatives(dx, self.n)
+        return np.array(dx), self.get_real(self.outputs)
+
+    def knowns(self):
+        return self.states + self.inputs + self.input_derivatives
+
+    def unknowns(self):
+        return self.derivatives + self.outputs
+
+    def directional_jacobian(self, x, u):
+        """d(derivatives, outputs)/d(states, inputs, input derivatives), one column per call."""
+        self.set_point(x, u)
+        unknowns = [self.vr[n] for n in self.unknowns()]
+        knowns = [self.vr[n] for n in self.knowns()]
+        columns = []
+        for j in range(len(knowns)):
+            seed = [0.0] * len(knowns)
+            seed[j] = 1.0
+            columns.append(self.m.getDirectionalDerivative(unknowns, knowns, seed))
+        return np.array(columns).T
+
+    def adjoint_jacobian(self, x, u):
+        """The same Jacobian from fmi3GetAdjointDerivative, one row per call."""
+        self.set_point(x, u)
+        unknowns = [self.vr[n] for n in self.unknowns()]
+        knowns = [self.vr[n] for n in self.knowns()]
+        rows = []
+        for i in range(len(unknowns)):
+            seed = [0.0] * len(unknowns)
+            seed[i] = 1.0
+            rows.append(self.m.getAdjointDerivative(unknowns, knowns, seed,
+                                                    nSensitivity=len(knowns)))
+        return np.array(rows)
+
+    def free(self):
+        self.m.terminate()
+        self.m.freeInstance()
+
+
+@pytest.fixture
+def me_instance(request):
+    made = []
+
+    def make(model, fmi, settings):
+        extracted = request.getfixturevalue(fixture_name(model, fmi))
+        made.append(ModelExchange(extracted, fmi, settings, model))
+        return made[-1]
+
+    yield make
+    for instance in made:
+        instance.free()
+
+
+def symbolic_jacobian(model, x, u, extra_knowns):
+    """d(ode, y)/d(x, u), with zero columns for the FMI 3.0 input derivatives (in model exchange
+    no equation uses them)."""
+    dode, dy = model.jacobian(x, u)
+    J = np.vstack([dode, dy])
+    return np.hstack([J, np.zeros((J.shape[0], extra_knowns))])
+
+
+def known_scales(pts, extra_knowns):
+    """A typical size of each known over the points (1 for the FMI 3.0 input derivatives)."""
+    xu = np.array([np.r_[x, u] for x, u in pts])
+    return np.r_[np.maximum(np.max(np.abs(xu), axis=0), 1e-3), np.ones(extra_knowns)]
+
+
+def row_floors(jacobians, scales):
+    """Each unknown's largest effect of any known over the points, J_ij · s_j, in the unit of
+    each known: an absolute floor for entries that are zero or cancel."""
+    effect = np.max(np.abs(np.array(jacobians)) * scales, axis=(0, 2))
+    return np.maximum(effect, 1e-300)[:, None] / scales[None, :]
+
+
+def worst_relative(actual, expected, floor):
+    """max |actual − expected| / (|expected| + floor) and where it is."""
+    err = np.abs(np.asarray(actual) - np.asarray(expected)) / (np.abs(expected) + floor)
+    k = np.unravel_index(np.argmax(err), err.shape)
+    return float(err[k]), k
+
+
+# --- The symbolic model is the FMU's model -------------------------------------------------------
+
+
+@pytest.mark.parametrize("fmi", [2, 3])
+@pytest.mark.parametrize("model,case", CASE_IDS)
+def test_the_symbolic_model_gives_the_fmus_values(me_instance, model, case, fmi, measured):
+    settings = CASES[model][case]
+    sym = symbolic(model, settings)
+    fmu = me_instance(model, fmi, settings)
+    pts = points(model, sym, seed=19)
+    expected = np.array([np.r_[sym.evaluate(x, u)] for x, u in pts])
+    actual = np.array([np.r_[fmu.evaluate(x, u)] for x, u in pts])
+    scale = np.maximum(np.max(np.abs(expected), axis=0), 1e-300)
+    err = np.abs(actual - expected) / scale
+    worst = np.unravel_index(np.argmax(err), err.shape)
+    variables = fmu.derivatives + fmu.outputs
+    measured(f"{case} FMI {fmi}.0, {len(pts)} points: FMU values = symbolic to "
+             f"{err[worst]:.1e} of each variable's range (worst {variables[worst[1]]})")
+    assert err[worst] <= VALUE_TOLERANCE, (variables[worst[1]], pts[worst[0]],
+                                           actual[worst], expected[worst])
+    # The points exercise the model: the first state moves at rates far apart.
+    assert np.ptp(expected[:, 0]) > 0.1
+
+
+def test_the_symbolic_curves_pass_through_the_thesis_points():
+    """The curves the symbolic model is built of, against the data points of Appendix 1."""
+    for lam, phi in ref.PE_POINTS:
+        assert float(sm.phi_PE(lam + 1e-15)) == pytest.approx(phi, abs=1e-12)
+    assert float(sm.phi_SE(0.284546)) == pytest.approx(1.0, rel=1e-12)  # Eq. 10
+    for v, phi in ref.CEV_POINTS:
+        assert float(sm.phi_CEV(v)) == pytest.approx(phi, abs=1e-13)
+        if 0.0 < phi < 1.4:
+            assert float(sm.v_of_phi_CEV(phi)) == pytest.approx(v, abs=1e-12)
+    for strain, phi in ref.T_POINTS[1:]:
+        assert float(sm.phi_T(strain)) == pytest.approx(phi, rel=1e-12)  # Eq. 16
+    # The stored energies are the integrals of their curves (midpoint rule, 1e5 panels).
+    for energy, curve, a, b in ((sm.energy_SE, sm.phi_SE, ref.SE_SLACK, 0.29),
+                                (sm.energy_PE, sm.phi_PE, 1.0, 1.3),
+                                (lambda e: sm.energy_T(e, 1.0), sm.phi_T, 0.0, 0.04)):
+        edges = np.linspace(a, b, 100001)
+        mid = 0.5 * (edges[1:] + edges[:-1])
+        integral = float(np.sum(np.array(curve(mid)).ravel()) * (b - a) / 1e5)
+        assert float(energy(b)) == pytest.approx(integral, rel=1e-8)
+
+
+# --- The symbolic Jacobian is the derivative of the FMU's values ---------------------------------
+
+
+def central_differences(fmu, x, u, scales, relative_step=1e-6):
+    """d(derivatives, outputs)/d(knowns) of the FMU's values, a central difference per known."""
+    n_x, n_u = len(x), len(u)
+    base = np.r_[x, u, np.zeros(len(fmu.input_derivatives))]
+    columns = []
+    for j, s in enumerate(scales):
+        h = relative_step * s
+        values = []
+        for sign in (1, -1):
+            k = base.copy()
+            k[j] += sign * h
+            dx, y = fmu.evaluate(k[:n_x], k[n_x:n_x + n_u], list(k[n_x + n_u:]) or None)
+            values.append(np.r_[dx, y])
+        columns.append((values[0] - values[1]) / (2 * h))
+    return np.array(columns).T
+
+
+@pytest.mark.parametrize("fmi", [2, 3])
+@pytest.mark.parametrize("model,case", CASE_IDS)
+def test_finite_differences_of_the_fmu_equal_the_symbolic_jacobian(me_instance, model, case, fmi,
+                                                                  measured):
+    settings = CASES[model][case]
+    sym = symbolic(model, settings)
+    fmu = me_instance(model, fmi, settings)
+    pts = points(model, sym, seed=1919)
+    extra = len(fmu.input_derivatives)
+    scales = known_scales(pts, extra)
+    expected = [symbolic_jacobian(sym, x, u, extra) for x, u in pts]
+    floors = row_floors(expected, scales)
+    worst, where = 0.0, None
+    for (x, u), J in zip(pts, expected):
+        err, k = worst_relative(central_differences(fmu, x, u, scales), J, floors)
+        if err > worst:
+            worst, where = err, k
+    measured(f"{case} FMI {fmi}.0, {len(pts)} points: central differences of the FMU = "
+             f"symbolic Jacobian to {worst:.1e} (worst d {fmu.unknowns()[where[0]]}/d "
+             f"{fmu.knowns()[where[1]]})")
+    assert worst <= FD_TOLERANCE, (fmu.unknowns()[where[0]], fmu.knowns()[where[1]])
+
+
+# --- The FMU's own derivatives --------------------------------------------------------------------
+
+
+def require_directional_derivatives(request, model, fmi, adjoint=False):
+    extracted = request.getfixturevalue(fixture_name(model, fmi))
+    directional, adjoint_provided = interface_flags(extracted)
+    attribute = "providesDirectionalDerivative" + ("" if fmi == 2 else "s")
+    if not directional:
+        pytest.skip(f"{extracted.path.name} (FMI {fmi}.0) declares {attribute}=\"false\" (or "
+                    f"not at all) for ModelExchange: no directional derivatives to check yet")
+    if adjoint and not adjoint_provided:
+        pytest.skip(f"{extracted.path.name} (FMI 3.0) does not declare "
+                    f"providesAdjointDerivatives=\"true\" for ModelExchange")
+
+
+@pytest.mark.parametrize("fmi", [2, 3])
+@pytest.mark.parametrize("model,case", CASE_IDS)
+def test_the_fmus_directional_derivatives_equal_the_symbolic_jacobian(request, me_instance, model,
+                                                                      case, fmi, measured):
+    require_directional_derivatives(request, model, fmi)
+    settings = CASES[model][case]
+    sym = symbolic(model, settings)
+    fmu = me_instance(model, fmi, settings)
+    pts = points(model, sym, seed=2008)
+    extra = len(fmu.input_derivatives)
+    expected = [symbolic_jacobian(sym, x, u, extra) for x, u in pts]
+    floors = row_floors(expected, known_scales(pts, extra))
+    worst, where = 0.0, None
+    for (x, u), J in zip(pts, expected):
+        err, k = worst_relative(fmu.directional_jacobian(x, u), J, floors)
+        if err > worst:
+            worst, where = err, k
+    measured(f"{case} FMI {fmi}.0, {len(pts)} points: directional derivatives = symbolic "
+             f"Jacobian to {worst:.1e} (worst d {fmu.unknowns()[where[0]]}/d "
+             f"{fmu.knowns()[where[1]]})")
+    assert worst <= EXACT_TOLERANCE, (fmu.unknowns()[where[0]], fmu.knowns()[where[1]])
+
+
+@pytest.mark.parametrize("model,case", CASE_IDS)
+def test_the_fmi3_adjoint_is_the_transposed_directional_derivative(request, me_instance, model,
+                                                                   case, measured):
+    require_directional_derivatives(request, model, 3, adjoint=True)
+    settings = CASES[model][case]
+    sym = symbolic(model, settings)
+    fmu = me_instance(model, 3, settings)
+    pts = points(model, sym, seed=2009)[:5]
+    extra = len(fmu.input_derivatives)
+    floors = row_floors([symbolic_jacobian(sym, x, u, extra) for x, u in pts],
+                        known_scales(pts, extra))
+    worst = max(worst_relative(fmu.adjoint_jacobian(x, u), fmu.directional_jacobian(x, u),
+                               floors * 1e-6)[0] for x, u in pts)
+    measured(f"{case} FMI 3.0: adjoint = transposed directional derivative to {worst:.1e}")
+    assert worst <= 1e-13
+
+
+# --- Declared dependencies ------------------------------------------------------------------------
+
+# Known and being fixed: in model exchange the leg's GRF is computed from der(omega1), which
+# depends on F_MT, while ModelStructure lists only theta1 and omega1 for it.
+KNOWN_GAPS = {("leg", "GRF", "F_MT")}
+
+
+def declared_dependencies(extracted):
+    """{unknown name: set of known names} of ModelStructure's Outputs and Derivatives."""
+    md = extracted.model_description
+    declared = {}
+    for unknown in list(md.outputs) + list(md.derivatives):
+        deps = unknown.dependencies
+        declared[unknown.variable.name] = None if deps is None else {d.name for d in deps}
+    return declared
+
+
+@pytest.mark.parametrize("fmi", [2, 3])
+@pytest.mark.parametrize("model", ["muscle", "leg"])
+def test_every_nonzero_of_the_jacobian_is_a_declared_dependency(request, me_instance, model, fmi,
+                                                                measured):
+    """The union over every setting of the model; a declared dependency that is zero at every
+    point is reported (it may be nonzero only at other settings or outside these points)."""
+    extracted = request.getfixturevalue(fixture_name(model, fmi))
+    declared = declared_dependencies(extracted)
+    nonzero = {}
+    for case, settings in CASES[model].items():
+        sym = symbolic(model, settings)
+        fmu = me_instance(model, fmi, settings)
+        extra = len(fmu.input_derivatives)
+        for x, u in points(model, sym, seed=7)[:10]:
+            J = symbolic_jacobian(sym, x, u, extra)
+            for i, unknown in enumerate(fmu.unknowns()):
+                for j, known in enumerate(fmu.knowns()):
+                    if J[i, j] != 0.0:
+                        nonzero.setdefault(unknown, set()).add(known)
+    gaps = {(model, unknown, known) for unknown, knowns in nonzero.items()
+            for known in knowns if declared[unknown] is not None and known not in declared[unknown]}
+    unused = sorted(f"{unknown} <- {known}" for unknown, deps in declared.items()
+                    for known in (deps or ()) if known not in nonzero.get(unknown, ()))
+    measured(f"{model} FMI {fmi}.0: declared dependencies zero at every point of every setting: "
+             + (", ".join(unused) or "none")
+             + "; undeclared nonzeros: " + (", ".join(f"{u} <- {k}" for _, u, k in sorted(gaps))
+                                            or "none"))
+    if gaps and gaps <= KNOWN_GAPS:
+        pytest.xfail(f"known dependency gap, being fixed: {sorted(gaps)}")
+    assert not gaps, sorted(gaps)
