@@ -61,10 +61,13 @@ def phi_PE(lam_M):
 
 
 def energy_PE(lam_M):
-    """∫_1^λ φ_PE: the quadratic is 0 at λ = 1 (it passes through (1, 0))."""
+    """∫_1^λ φ_PE, in powers of δ = λ − 1 (the quadratic's Taylor form at 1, where it passes
+    through (1, 0)), so that small energies do not cancel."""
     c2, c1, c0 = ref.PE_COEFFS
-    primitive = lambda x: c0 * x + c1 * x**2 / 2 + c2 * x**3 / 3  # noqa: E731
-    return ca.if_else(lam_M > 1.0, primitive(lam_M) - primitive(1.0), 0.0)
+    delta = lam_M - 1.0
+    at_one, slope = c0 + c1 + c2, c1 + 2 * c2
+    return ca.if_else(lam_M > 1.0, at_one * delta + slope * delta**2 / 2 + c2 * delta**3 / 3,
+                      0.0)
 
 
 def phi_SE(lam_SE):
@@ -77,11 +80,14 @@ SE_FLOOR_END = np.log((ref.SE_FLOOR + 0.1) / ref.Q1) / 100.0
 
 
 def energy_SE(lam_SE):
-    """∫ φ_SE from the slack length λ_SE0, the floor force included (negative below slack)."""
-    primitive = lambda x: -0.1 * x + ref.Q1 * ca.exp(100.0 * x) / 100.0  # noqa: E731
+    """∫ φ_SE from the slack length λ_SE0, the floor force included (negative below slack);
+    above the floor ∫ (−0.1 + Q1 e^{100 λ}) from its end λ_f, by expm1 so that it does not
+    cancel near λ_f."""
     on_floor = ref.SE_FLOOR * (lam_SE - ref.SE_SLACK)
+    d = lam_SE - SE_FLOOR_END
+    at_floor_end = ref.Q1 * np.exp(100.0 * SE_FLOOR_END)  # = 0.101
     above = (ref.SE_FLOOR * (SE_FLOOR_END - ref.SE_SLACK)
-             + primitive(lam_SE) - float(primitive(ca.DM(SE_FLOOR_END))))
+             - 0.1 * d + at_floor_end * ca.expm1(100.0 * d) / 100.0)
     return ca.if_else(lam_SE > SE_FLOOR_END, above, on_floor)
 
 

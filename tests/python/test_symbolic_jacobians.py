@@ -12,7 +12,10 @@ domain, in both standards:
 - the FMU's own directional derivatives (fmi2GetDirectionalDerivative,
   fmi3GetDirectionalDerivative) equal the symbolic Jacobian to 1e-9, and FMI 3.0's adjoint
   derivatives its transpose (skipped while a model description does not provide them);
-- every nonzero of the symbolic Jacobian is a declared dependency in ModelStructure.
+- every nonzero of the symbolic Jacobian is a declared dependency in ModelStructure;
+- in co-simulation, at a communication point, the outputs' derivatives in the inputs are the
+  same (the muscle's state held while its length is set: an elastic deformation), and the leg's
+  outputs do not depend on its input at all (no direct feedthrough, docs/thesis-notes.md "GRF").
 
 Entries are compared relative to their size with an absolute floor: the largest effect any
 known has on that unknown over the points, in the unit of the entry's known (the row's scale).
@@ -25,8 +28,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from fmpy.fmi2 import FMU2Model
-from fmpy.fmi3 import FMU3Model
+from fmpy.fmi2 import FMU2Model, FMU2Slave
+from fmpy.fmi3 import FMU3Model, FMU3Slave
 
 import leg_reference
 import mtu_reference as ref
@@ -455,3 +458,197 @@ def test_every_nonzero_of_the_jacobian_is_a_declared_dependency(request, me_inst
     if gaps and gaps <= KNOWN_GAPS:
         pytest.xfail(f"known dependency gap, being fixed: {sorted(gaps)}")
     assert not gaps, sorted(gaps)
+
+
+# --- Co-simulation: the outputs' derivatives in the inputs at a communication point -------------
+
+
+class CoSimulation:
+    """One co-simulation instance, past its start: the inputs set in initialization mode, then
+    `step_to` moves its state with other inputs (a length set after the first step moves the
+    muscle elastically, its λ_CE held, docs/thesis-notes.md "Work")."""
+
+    def __init__(self, extracted, fmi, parameters, model):
+        md = extracted.model_description
+        self.fmi, self.model = fmi, model
+        self.vr = {v.name: v.valueReference for v in md.modelVariables}
+        self.states, self.inputs, self.outputs = names(model)
+        cls = FMU2Slave if fmi == 2 else FMU3Slave
+        self.s = cls(guid=md.guid, modelIdentifier=md.coSimulation.modelIdentifier,
+                     unzipDirectory=extracted.unzipdir, instanceName="symbolicCS")
+        if fmi == 2:
+            self.s.instantiate(callbacks=CALLBACKS, loggingOn=True)
+            self.s.setupExperiment(startTime=0.0)
+        else:
+            self.s.instantiate(loggingOn=True)
+        self.s.enterInitializationMode()
+        for name, value in parameters.items():
+            if isinstance(value, bool):
+                self.s.setBoolean([self.vr[name]], [value])
+            elif name == "torqueModel":
+                (self.s.setInteger if fmi == 2 else self.s.setInt64)([self.vr[name]], [value])
+            else:
+                self.set_real([name], [value])
+        self.s.exitInitializationMode()
+        self.time = 0.0
+
+    def set_real(self, names_, values):
+        (self.s.setReal if self.fmi == 2 else self.s.setFloat64)(
+            [self.vr[n] for n in names_], list(values))
+
+    def get_real(self, names_):
+        return np.array((self.s.getReal if self.fmi == 2 else self.s.getFloat64)(
+            [self.vr[n] for n in names_]))
+
+    def step_to(self, u, h):
+        self.set_real(self.inputs, u)
+        self.s.doStep(self.time, h)
+        self.time += h
+        return list(self.get_real(self.states))
+
+    def outputs_at(self, u):
+        self.set_real(self.inputs, u)
+        return self.get_real(self.outputs)
+
+    def directional_jacobian(self, u):
+        self.set_real(self.inputs, u)
+        unknowns = [self.vr[n] for n in self.outputs]
+        knowns = [self.vr[n] for n in self.inputs]
+        return np.array([self.s.getDirectionalDerivative(
+            unknowns, knowns, [float(i == j) for i in range(len(knowns))])
+            for j in range(len(knowns))]).T
+
+    def free(self):
+        self.s.terminate()
+        self.s.freeInstance()
+
+
+@pytest.fixture
+def cs_instance(request):
+    made = []
+
+    def make(model, fmi, settings):
+        extracted = request.getfixturevalue(fixture_name(model, fmi))
+        made.append(CoSimulation(extracted, fmi, settings, model))
+        return made[-1]
+
+    yield make
+    for instance in made:
+        instance.free()
+
+
+def co_simulation_points(model, sym, fmu, rng, measure, n=8):
+    """[(state, inputs, measure(inputs))]: each state where a step with other inputs left the
+    FMU, the inputs a new set at that communication point, inside the domain as for model
+    exchange; `measure` reads the FMU there before the next step moves it on."""
+    pts = []
+    while len(pts) < n:
+        if model == "muscle":
+            u_step = [rng.uniform(0.298, 0.308), rng.uniform(0.6, 0.95), rng.uniform(0.6, 0.95)]
+            x = fmu.step_to(u_step, rng.uniform(1e-3, 1e-2))
+            u = [u_step[0] + rng.uniform(-2e-3, 2e-3), rng.uniform(0.6, 0.95),
+                 rng.uniform(0.6, 0.95)]
+            if not muscle_point_inside(sym, x, u):
+                continue
+        else:
+            x = fmu.step_to([rng.uniform(2000.0, 6000.0)], rng.uniform(1e-3, 5e-3))
+            u = [rng.uniform(0.0, 8000.0)]
+        pts.append((x, u, measure(u)))
+    return pts
+
+
+def input_scales(model):
+    """A typical size of each input: l_MT, activation, excitation; F_MT."""
+    return np.array([0.3, 1.0, 1.0]) if model == "muscle" else np.array([8000.0])
+
+
+def co_simulation_expected(model, sym, x, u):
+    """The symbolic outputs and their input columns; the leg's outputs have none (its GRF is
+    that of the last step's end, not of the input just set)."""
+    _, y = sym.evaluate(x, u)
+    _, dy = sym.jacobian(x, u)
+    du = dy[:, len(x):]
+    if model == "leg":
+        du = np.zeros_like(du)
+    return y, du
+
+
+# Outputs whose co-simulation value is not the model-exchange formula at the same state: the
+# muscle's W_MT is integrated (∫ F_MT dl_MT, to the step's tolerance), the leg's GRF is that of
+# the last step's end.
+CO_SIMULATION_OWN_VALUES = {"muscle": {"W_MT"}, "leg": {"GRF"}}
+
+
+@pytest.mark.parametrize("fmi", [2, 3])
+@pytest.mark.parametrize("model,case", CASE_IDS)
+def test_co_simulation_outputs_move_with_the_inputs_as_the_symbolic_model_says(
+        cs_instance, model, case, fmi, measured):
+    """Values at a communication point and central differences in the inputs (the FMU's own
+    derivatives, where declared, in the next test)."""
+    settings = CASES[model][case]
+    sym = symbolic(model, settings)
+    fmu = cs_instance(model, fmi, settings)
+    scales = input_scales(model)
+
+    def measure(u):
+        columns = []
+        for j, s in enumerate(scales):
+            h = 1e-6 * s
+            plus, minus = list(u), list(u)
+            plus[j] += h
+            minus[j] -= h
+            columns.append((fmu.outputs_at(plus) - fmu.outputs_at(minus)) / (2 * h))
+        return fmu.outputs_at(u), np.array(columns).T
+
+    pts = co_simulation_points(model, sym, fmu, np.random.default_rng(86), measure)
+    own = [i for i, n in enumerate(sym_outputs(model)) if n in CO_SIMULATION_OWN_VALUES[model]]
+    expected = [co_simulation_expected(model, sym, x, u) for x, u, _ in pts]
+    floors = row_floors([du for _, du in expected], scales)
+    value_scale = np.maximum(np.max(np.abs([y for y, _ in expected]), axis=0), 1e-300)
+    worst_value, worst_fd, worst_name = 0.0, 0.0, None
+    for (_, _, (values, fd)), (y, du) in zip(pts, expected):
+        err = np.abs(values - y) / value_scale
+        err[own] = 0.0
+        if np.max(err) > worst_value:
+            worst_value, worst_name = float(np.max(err)), sym_outputs(model)[np.argmax(err)]
+        worst_fd = max(worst_fd, worst_relative(fd, du, floors)[0])
+    measured(f"{case} FMI {fmi}.0 co-simulation, {len(pts)} points: outputs = symbolic to "
+             f"{worst_value:.1e} of range (worst {worst_name}), central differences in the "
+             f"inputs to {worst_fd:.1e}")
+    assert worst_value <= VALUE_TOLERANCE
+    assert worst_fd <= FD_TOLERANCE
+    # The muscle's outputs do move with its inputs at a communication point.
+    assert model == "leg" or max(np.max(np.abs(du)) for _, du in expected) > 0
+
+
+def sym_outputs(model):
+    return names(model)[2]
+
+
+def require_co_simulation_derivatives(request, model, fmi):
+    extracted = request.getfixturevalue(fixture_name(model, fmi))
+    root = ET.parse(Path(extracted.unzipdir) / "modelDescription.xml").getroot()
+    cs = root.find("CoSimulation")
+    if cs.get("providesDirectionalDerivative" + ("" if fmi == 2 else "s")) not in ("true", "1"):
+        pytest.skip(f"{extracted.path.name} (FMI {fmi}.0) does not declare directional "
+                    f"derivatives for CoSimulation yet")
+
+
+@pytest.mark.parametrize("fmi", [2, 3])
+@pytest.mark.parametrize("model,case", CASE_IDS)
+def test_co_simulation_directional_derivatives_equal_the_symbolic_jacobian(
+        request, cs_instance, model, case, fmi, measured):
+    require_co_simulation_derivatives(request, model, fmi)
+    settings = CASES[model][case]
+    sym = symbolic(model, settings)
+    fmu = cs_instance(model, fmi, settings)
+    pts = co_simulation_points(model, sym, fmu, np.random.default_rng(87),
+                               fmu.directional_jacobian)
+    expected = [co_simulation_expected(model, sym, x, u)[1] for x, u, _ in pts]
+    floors = row_floors(expected, input_scales(model))
+    # The leg's rows are all zero: compare them with an absolute floor of 1e-9 per unit input.
+    floors = np.maximum(floors, 1.0 / input_scales(model)[None, :] * (model == "leg"))
+    worst = max(worst_relative(J, du, floors)[0] for (_, _, J), du in zip(pts, expected))
+    measured(f"{case} FMI {fmi}.0 co-simulation: directional derivatives in the inputs = "
+             f"symbolic to {worst:.1e}")
+    assert worst <= EXACT_TOLERANCE
