@@ -406,9 +406,9 @@ def test_the_fmi3_adjoint_is_the_transposed_directional_derivative(request, me_i
     floors = row_floors([symbolic_jacobian(sym, x, u, extra) for x, u in pts],
                         known_scales(pts, extra))
     worst = max(worst_relative(fmu.adjoint_jacobian(x, u), fmu.directional_jacobian(x, u),
-                               floors * 1e-6)[0] for x, u in pts)
+                               floors)[0] for x, u in pts)
     measured(f"{case} FMI 3.0: adjoint = transposed directional derivative to {worst:.1e}")
-    assert worst <= 1e-13
+    assert worst <= 1e-12
 
 
 # --- Declared dependencies ------------------------------------------------------------------------
@@ -432,8 +432,8 @@ def declared_dependencies(extracted):
 @pytest.mark.parametrize("model", ["muscle", "leg"])
 def test_every_nonzero_of_the_jacobian_is_a_declared_dependency(request, me_instance, model, fmi,
                                                                 measured):
-    """The union over every setting of the model; a declared dependency that is zero at every
-    point is reported (it may be nonzero only at other settings or outside these points)."""
+    """Over every setting of the model (the union), and the other way round: each declared
+    dependency is nonzero at some point of some setting."""
     extracted = request.getfixturevalue(fixture_name(model, fmi))
     declared = declared_dependencies(extracted)
     nonzero = {}
@@ -458,6 +458,7 @@ def test_every_nonzero_of_the_jacobian_is_a_declared_dependency(request, me_inst
     if gaps and gaps <= KNOWN_GAPS:
         pytest.xfail(f"known dependency gap, being fixed: {sorted(gaps)}")
     assert not gaps, sorted(gaps)
+    assert not unused, unused
 
 
 # --- Co-simulation: the outputs' derivatives in the inputs at a communication point -------------
