@@ -292,6 +292,28 @@ def test_the_symbolic_model_gives_the_fmus_values(me_instance, model, case, fmi,
     assert np.ptp(expected[:, 0]) > 0.1
 
 
+LEG_PARAMETERS = {"m_foot": "m1", "lc_foot": "lc1", "l_foot": "l1", "J_foot": "J1",
+                  "m_shank": "m2", "lc_shank": "lc2", "l_shank": "l2", "J_shank": "J2",
+                  "m_thigh": "m3", "m_HAT": "m4", "g": "g", "path_shank_fraction": "LMTL",
+                  "path_angle": "CMTA", "path_foot_factor": "FMTF", "n_legs": "n_legs"}
+MUSCLE_PARAMETERS = {"F_iso": "F_iso", "l_Mopt": "l_Mopt", "l_T0": "l_T0", "v_max": "v_max",
+                     "pennation_opt": "pennation_opt", "tau_act": "tau_act",
+                     "tau_deact": "tau_deact", "l_MT": "l_MT_start", "activation":
+                     "activation_start"}
+
+
+@pytest.mark.parametrize("model", ["muscle", "leg"])
+def test_the_symbolic_model_has_the_fmus_start_values(request, model):
+    """Parameters the symbolic model does not set are the FMU's start values (Tables 2, 3)."""
+    md = request.getfixturevalue(fixture_name(model, 2)).model_description
+    start = {v.name: float(v.start) for v in md.modelVariables if v.start is not None
+             and v.type in ("Real", "Integer")}
+    p, mapping = ((sm.MuscleParameters(), MUSCLE_PARAMETERS) if model == "muscle"
+                  else (leg_reference.P, LEG_PARAMETERS))
+    for fmu_name, field in mapping.items():
+        assert getattr(p, field) == start[fmu_name], fmu_name
+
+
 def test_the_symbolic_curves_pass_through_the_thesis_points():
     """The curves the symbolic model is built of, against the data points of Appendix 1."""
     for lam, phi in ref.PE_POINTS:
