@@ -7,7 +7,7 @@ domain, in both standards:
 
 - the FMU's values (state derivatives and outputs, through fmpy) equal the symbolic model's to
   1e-10 of each variable's range: the symbolic model is the FMU's model;
-- central finite differences of the FMU's values equal the symbolic Jacobian to 1e-5: the
+- central finite differences of the FMU's values equal the symbolic Jacobian to 1e-6: the
   symbolic Jacobian is the derivative of what the FMU computes;
 - the FMU's own directional derivatives (fmi2GetDirectionalDerivative,
   fmi3GetDirectionalDerivative) equal the symbolic Jacobian to 1e-9, and FMI 3.0's adjoint
@@ -38,7 +38,7 @@ from master import CALLBACKS
 
 POINTS = 20
 VALUE_TOLERANCE = 1e-10
-FD_TOLERANCE = 1e-5
+FD_TOLERANCE = 1e-6
 EXACT_TOLERANCE = 1e-9
 
 # (model, FMU parameters set in initialization mode): the thesis' settings and the additions.
@@ -75,7 +75,7 @@ def names(model):
 
 def muscle_point_inside(model, x, u):
     """Away from every floor, clamp and kink, so that the Jacobian is the smooth branch's and a
-    finite difference of 1e-6 of a variable's scale stays on it."""
+    finite difference of 1e-7 of a variable's scale stays on it."""
     _, y = model.evaluate(x, u)
     v = dict(zip(sm.MUSCLE_OUTPUTS, y))
     ratio = v["phi_SE"] / (v["alpha"] * float(sm.phi_CEL(x[0])))
@@ -338,8 +338,10 @@ def test_the_symbolic_curves_pass_through_the_thesis_points():
 # --- The symbolic Jacobian is the derivative of the FMU's values ---------------------------------
 
 
-def central_differences(fmu, x, u, scales, relative_step=1e-6):
-    """d(derivatives, outputs)/d(knowns) of the FMU's values, a central difference per known."""
+def central_differences(fmu, x, u, scales, relative_step=1e-7):
+    """d(derivatives, outputs)/d(knowns) of the FMU's values, a central difference per known.
+    Its error is truncation down to 1e-7 of each known's scale (measured over 60 points: 2.6e-6
+    at 1e-6, 2.6e-8 at 1e-7; the FMU's force balance is solved to rounding)."""
     n_x, n_u = len(x), len(u)
     base = np.r_[x, u, np.zeros(len(fmu.input_derivatives))]
     columns = []
@@ -616,7 +618,7 @@ def test_co_simulation_outputs_move_with_the_inputs_as_the_symbolic_model_says(
     def measure(u):
         columns = []
         for j, s in enumerate(scales):
-            h = 1e-6 * s
+            h = 1e-7 * s
             plus, minus = list(u), list(u)
             plus[j] += h
             minus[j] -= h
