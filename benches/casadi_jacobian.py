@@ -23,6 +23,7 @@ import statistics
 import sys
 import tempfile
 import time
+import xml.etree.ElementTree as ET
 from pathlib import Path
 
 import casadi
@@ -46,12 +47,12 @@ SYMBOLIC = {"muscle": (sm.Muscle, sm.MUSCLE_STATES, sm.MUSCLE_INPUTS),
             "leg": (sm.Leg, sm.LEG_STATES, sm.LEG_INPUTS)}
 
 
-def provides_directional_derivatives(md, fmi):
-    me = md.modelExchange
-    if fmi == 2:
-        return bool(me.providesDirectionalDerivative)
-    return bool(getattr(me, "providesDirectionalDerivatives", False)
-                or me.providesDirectionalDerivative)
+def provides_directional_derivatives(unzipdir, fmi):
+    """From the XML: fmpy 0.3.32 reads FMI 2.0's providesDirectionalDerivative but not FMI
+    3.0's plural providesDirectionalDerivatives."""
+    me = ET.parse(Path(unzipdir) / "modelDescription.xml").getroot().find("ModelExchange")
+    name = "providesDirectionalDerivative" + ("" if fmi == 2 else "s")
+    return me.get(name) in ("true", "1")
 
 
 def exact_jacobian(model, dae):
@@ -87,7 +88,6 @@ def relative_error(J, exact):
 
 def bench(model, fmi, path, workdir, calls, repeat):
     unzipdir = fmpy.extract(str(path), unzipdir=str(workdir / f"{model}{fmi}"))
-    md = fmpy.read_model_description(unzipdir)
     dae = casadi.DaeBuilder(f"{model}{fmi}", str(unzipdir))
     x_values, u_values = POINTS[model]
     x = casadi.DM([x_values[n] for n in dae.x()])
@@ -95,7 +95,7 @@ def bench(model, fmi, path, workdir, calls, repeat):
     exact = exact_jacobian(model, dae)
     row = {"fmu": f"{path.name} FMI {fmi}.0"}
     paths = {"fd": {"uses_directional_derivatives": False}}
-    if provides_directional_derivatives(md, fmi):
+    if provides_directional_derivatives(unzipdir, fmi):
         paths["ad"] = {"uses_directional_derivatives": True}
     for label, opts in paths.items():
         f = dae.create(f"f_{label}", ["x", "u"], ["ode"], opts)
