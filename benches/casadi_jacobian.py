@@ -3,24 +3,28 @@ derivatives against CasADi's own finite differences, timed in the same run.
 
 `casadi.DaeBuilder(name, unzipped_fmu)` reads the model description; `dae.create("f", ["x",
 "u"], ["ode"], opts)` makes a function of the FMU's model exchange, and `f.jacobian()` its
-Jacobian with respect to the states and inputs. With `uses_directional_derivatives` false CasADi
-perturbs the FMU (its FmuFunction's own finite differences); with it true CasADi calls
-fmi2GetDirectionalDerivative / fmi3GetDirectionalDerivative, which it refuses to set up ("FMU
-does not provide support for analytic derivatives") unless the model description declares them.
+Jacobian with respect to the states and inputs. With `uses_directional_derivatives` true CasADi
+calls fmi2GetDirectionalDerivative / fmi3GetDirectionalDerivative, which it refuses to set up
+("FMU does not provide support for analytic derivatives") unless the model description declares
+them. Once declared, CasADi 3.8.2 uses them for f.jacobian() even with the option false, so its
+own finite differences (FmuFunction's) are timed on a copy of the unzipped FMU whose description
+declares no derivatives: the same binary.
 Each row also gives the largest difference of the Jacobian to the exact one of the symbolic model
 (tests/python/symbolic_models.py), relative to each row's largest entry: finite differences
 show their truncation error there, the FMU's derivatives rounding.
 
-    python benches/casadi_jacobian.py [--repeat 7] [--calls 200] [--require-speedup 5]
+    python benches/casadi_jacobian.py [--repeat 7] [--points 500] [--require-speedup 5]
 
-prints, per FMU and standard, the median time per Jacobian over the repetitions (each the mean
-of --calls calls after a warm-up) and the speed-up; with --require-speedup it exits 1 where the
-FMU provides derivatives and the speed-up falls short (issue: at least 5×).
+prints, per FMU and standard, the time of one evaluation of the ode and of one Jacobian per
+point of a map over --points states (median of --repeat runs) and the speed-up. It exits 1 where
+a Jacobian fails, and with --require-speedup where the FMU provides derivatives and the
+speed-up falls short (issue: at least 5×).
 """
 
 import argparse
 import statistics
 import sys
+import shutil
 import tempfile
 import time
 import xml.etree.ElementTree as ET
@@ -69,15 +73,37 @@ def exact_jacobian(model, dae):
     return J
 
 
-def time_jacobian(jac, args, calls, repeat):
-    """Median over `repeat` runs of the mean time of one Jacobian over `calls` calls [s]."""
-    jac(*args)  # warm-up: CasADi instantiates the FMU at the first call
+def without_derivatives(unzipdir, fmi):
+    """A copy of the unzipped FMU whose model description does not declare its directional (and
+    adjoint) derivatives: the same binary, for CasADi's finite differences. CasADi 3.8.2 uses an
+    FMU's declared derivatives for f.jacobian() even with uses_directional_derivatives false."""
+    copy = Path(str(unzipdir) + "-fd")
+    shutil.copytree(unzipdir, copy)
+    xml = copy / "modelDescription.xml"
+    text = xml.read_text()
+    for name in ("providesDirectionalDerivative" + ("" if fmi == 2 else "s"),
+                 "providesAdjointDerivatives"):
+        text = text.replace(f'{name}="true"', f'{name}="false"')
+    xml.write_text(text)
+    return copy
+
+
+def time_per_point(function, args, points, repeat):
+    """Median over `repeat` runs of the time of `function` per point [s], evaluated by one call
+    of function.map(points) at `points` states each moved by up to 1e-6 (relative) from the
+    given one, so that no cache answers and Python's cost per call is shared by all points (as
+    in a collocation NLP, where CasADi evaluates the FMU at every grid point in one call)."""
+    x, *rest = args
+    rng = np.random.default_rng(5)
+    X = casadi.repmat(x, 1, points) * (1 + 1e-6 * rng.uniform(-1, 1, (x.shape[0], points)))
+    mapped_args = [X] + [casadi.repmat(a, 1, points) for a in rest]
+    mapped = function.map(points)
+    mapped(*mapped_args)  # warm-up: CasADi instantiates the FMU at the first call
     runs = []
     for _ in range(repeat):
         start = time.perf_counter()
-        for _ in range(calls):
-            jac(*args)
-        runs.append((time.perf_counter() - start) / calls)
+        mapped(*mapped_args)
+        runs.append((time.perf_counter() - start) / points)
     return statistics.median(runs)
 
 
@@ -86,54 +112,72 @@ def relative_error(J, exact):
     return float(np.max(np.abs(J - exact) / scale))
 
 
-def bench(model, fmi, path, workdir, calls, repeat):
+def bench(model, fmi, path, workdir, points, repeat):
     unzipdir = fmpy.extract(str(path), unzipdir=str(workdir / f"{model}{fmi}"))
-    dae = casadi.DaeBuilder(f"{model}{fmi}", str(unzipdir))
-    x_values, u_values = POINTS[model]
-    x = casadi.DM([x_values[n] for n in dae.x()])
-    u = casadi.DM([u_values.get(n, 0.0) for n in dae.u()])
-    exact = exact_jacobian(model, dae)
     row = {"fmu": f"{path.name} FMI {fmi}.0"}
-    paths = {"fd": {"uses_directional_derivatives": False}}
+    paths = {"fd": (without_derivatives(unzipdir, fmi), {"uses_directional_derivatives": False})}
     if provides_directional_derivatives(unzipdir, fmi):
-        paths["ad"] = {"uses_directional_derivatives": True}
-    for label, opts in paths.items():
+        paths["ad"] = (unzipdir, {"uses_directional_derivatives": True})
+    x_values, u_values = POINTS[model]
+    for label, (directory, opts) in paths.items():
+        dae = casadi.DaeBuilder(f"{model}{fmi}{label}", str(directory))
+        x = casadi.DM([x_values[n] for n in dae.x()])
+        u = casadi.DM([u_values.get(n, 0.0) for n in dae.u()])
         f = dae.create(f"f_{label}", ["x", "u"], ["ode"], opts)
         jac = f.jacobian()
         args = (x, u, casadi.DM.zeros(f.size_out(0)))
-        J = np.hstack([np.array(block) for block in jac(*args)])
-        row[label] = time_jacobian(jac, args, calls, repeat)
-        row[f"{label}_error"] = relative_error(J, exact)
+        try:
+            J = np.hstack([np.array(block) for block in jac(*args)])
+        except RuntimeError as error:  # CasADi says only "Evaluation failed"
+            row[label], row[f"{label}_error"] = None, str(error).splitlines()[-1]
+            continue
+        row[label] = time_per_point(jac, args, points, repeat)
+        row[f"{label}_error"] = relative_error(J, exact_jacobian(model, dae))
+        if label == "fd":  # one evaluation of the ode, for scale
+            row["ode"] = time_per_point(f, (x, u), points, repeat)
     return row
 
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=7)
-    parser.add_argument("--calls", type=int, default=200)
+    parser.add_argument("--points", type=int, default=500)
     parser.add_argument("--require-speedup", type=float, default=None)
     args = parser.parse_args()
     assert args.repeat >= 5, "medians of at least 5 repetitions"
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         for (model, fmi), path in FMUS.items():
-            rows.append(bench(model, fmi, path, Path(tmp), args.calls, args.repeat))
-    print(f"CasADi {casadi.__version__}, Jacobian of each FMU's ode w.r.t. (x, u): median of "
-          f"{args.repeat} runs of {args.calls} calls; error: max |J - exact| / row's largest entry")
-    print(f"{'FMU':34} {'finite differences':>24} {'FMU derivatives':>24} {'speed-up':>9}")
+            rows.append(bench(model, fmi, path, Path(tmp), args.points, args.repeat))
+    print(f"CasADi {casadi.__version__}, Jacobian of each FMU's ode w.r.t. (x, u), per point of "
+          f"one map over {args.points} points, median of {args.repeat} runs; error: "
+          f"max |J - exact| / row's largest entry")
+    print(f"{'FMU':34} {'ode':>9} {'finite differences':>24} {'FMU derivatives':>24} "
+          f"{'speed-up':>9}")
     short = False
+    failures = []
     for r in rows:
-        fd = f"{r['fd'] * 1e6:8.1f} us (err {r['fd_error']:.0e})"
-        if "ad" in r:
-            ad = f"{r['ad'] * 1e6:8.1f} us (err {r['ad_error']:.0e})"
+        cells = []
+        for label in ("fd", "ad"):
+            if label not in r:
+                cells.append("not provided")
+            elif r[label] is None:
+                cells.append("failed")
+                failures.append(f"{r['fmu']} ({label}): {r[label + '_error']}")
+            else:
+                cells.append(f"{r[label] * 1e6:8.1f} us (err {r[label + '_error']:.0e})")
+        ratio = "-"
+        if r.get("ad") and r.get("fd"):
             speedup = r["fd"] / r["ad"]
             ratio = f"{speedup:8.1f}x"
             short |= args.require_speedup is not None and speedup < args.require_speedup
-        else:
-            ad, ratio = "not provided", "-"
-        print(f"{r['fmu']:34} {fd:>24} {ad:>24} {ratio:>9}")
+        ode = f"{r['ode'] * 1e6:6.1f} us"
+        print(f"{r['fmu']:34} {ode:>9} {cells[0]:>24} {cells[1]:>24} {ratio:>9}")
+    for failure in failures:
+        print("failed:", failure)
     if short:
         print(f"speed-up below {args.require_speedup}x")
+    if short or failures:
         sys.exit(1)
 
 

@@ -190,17 +190,18 @@ class ModelExchange:
             self.m.getContinuousStateDerivatives(dx, self.n)
         return np.array(dx), self.get_real(self.outputs)
 
-    def knowns(self):
-        return self.states + self.inputs + self.input_derivatives
+    def knowns(self, input_derivatives=True):
+        return self.states + self.inputs + (self.input_derivatives if input_derivatives else ())
 
     def unknowns(self):
         return self.derivatives + self.outputs
 
-    def directional_jacobian(self, x, u):
-        """d(derivatives, outputs)/d(states, inputs, input derivatives), one column per call."""
+    def directional_jacobian(self, x, u, knowns=None):
+        """d(derivatives, outputs)/d(knowns), by default the states and inputs, one column per
+        call."""
         self.set_point(x, u)
         unknowns = [self.vr[n] for n in self.unknowns()]
-        knowns = [self.vr[n] for n in self.knowns()]
+        knowns = [self.vr[n] for n in (knowns or self.knowns(input_derivatives=False))]
         columns = []
         for j in range(len(knowns)):
             seed = [0.0] * len(knowns)
@@ -208,11 +209,11 @@ class ModelExchange:
             columns.append(self.m.getDirectionalDerivative(unknowns, knowns, seed))
         return np.array(columns).T
 
-    def adjoint_jacobian(self, x, u):
+    def adjoint_jacobian(self, x, u, knowns=None):
         """The same Jacobian from fmi3GetAdjointDerivative, one row per call."""
         self.set_point(x, u)
         unknowns = [self.vr[n] for n in self.unknowns()]
-        knowns = [self.vr[n] for n in self.knowns()]
+        knowns = [self.vr[n] for n in (knowns or self.knowns(input_derivatives=False))]
         rows = []
         for i in range(len(unknowns)):
             seed = [0.0] * len(unknowns)
@@ -404,18 +405,17 @@ def test_the_fmus_directional_derivatives_equal_the_symbolic_jacobian(request, m
     sym = symbolic(model, settings)
     fmu = me_instance(model, fmi, settings)
     pts = points(model, sym, seed=2008)
-    extra = len(fmu.input_derivatives)
-    expected = [symbolic_jacobian(sym, x, u, extra) for x, u in pts]
-    floors = row_floors(expected, known_scales(pts, extra))
+    expected = [symbolic_jacobian(sym, x, u, 0) for x, u in pts]
+    floors = row_floors(expected, known_scales(pts, 0))
     worst, where = 0.0, None
     for (x, u), J in zip(pts, expected):
         err, k = worst_relative(fmu.directional_jacobian(x, u), J, floors)
         if err > worst:
             worst, where = err, k
+    knowns = fmu.knowns(input_derivatives=False)
     measured(f"{case} FMI {fmi}.0, {len(pts)} points: directional derivatives = symbolic "
-             f"Jacobian to {worst:.1e} (worst d {fmu.unknowns()[where[0]]}/d "
-             f"{fmu.knowns()[where[1]]})")
-    assert worst <= EXACT_TOLERANCE, (fmu.unknowns()[where[0]], fmu.knowns()[where[1]])
+             f"Jacobian to {worst:.1e} (worst d {fmu.unknowns()[where[0]]}/d {knowns[where[1]]})")
+    assert worst <= EXACT_TOLERANCE, (fmu.unknowns()[where[0]], knowns[where[1]])
 
 
 @pytest.mark.parametrize("model,case", CASE_IDS)
@@ -426,13 +426,27 @@ def test_the_fmi3_adjoint_is_the_transposed_directional_derivative(request, me_i
     sym = symbolic(model, settings)
     fmu = me_instance(model, 3, settings)
     pts = points(model, sym, seed=2009)[:5]
-    extra = len(fmu.input_derivatives)
-    floors = row_floors([symbolic_jacobian(sym, x, u, extra) for x, u in pts],
-                        known_scales(pts, extra))
+    floors = row_floors([symbolic_jacobian(sym, x, u, 0) for x, u in pts], known_scales(pts, 0))
     worst = max(worst_relative(fmu.adjoint_jacobian(x, u), fmu.directional_jacobian(x, u),
                                floors)[0] for x, u in pts)
     measured(f"{case} FMI 3.0: adjoint = transposed directional derivative to {worst:.1e}")
     assert worst <= 1e-12
+
+
+@pytest.mark.parametrize("model", ["muscle", "leg"])
+def test_fmi3_input_derivatives_are_knowns_no_model_exchange_unknown_depends_on(
+        request, me_instance, model):
+    """der(l_MT), der(excitation), der(F_MT) are continuous Float64 inputs, so knowns of FMI 3.0
+    §2.2.11; model exchange does not use them (their descriptions say so): zero columns, in the
+    directional and in the adjoint derivatives."""
+    require_directional_derivatives(request, model, 3, adjoint=True)
+    settings = next(iter(CASES[model].values()))
+    sym = symbolic(model, settings)
+    fmu = me_instance(model, 3, settings)
+    assert fmu.input_derivatives
+    for x, u in points(model, sym, seed=2010)[:3]:
+        assert not np.any(fmu.directional_jacobian(x, u, fmu.input_derivatives))
+        assert not np.any(fmu.adjoint_jacobian(x, u, fmu.input_derivatives))
 
 
 # --- Declared dependencies ------------------------------------------------------------------------
