@@ -451,11 +451,6 @@ def test_fmi3_input_derivatives_are_knowns_no_model_exchange_unknown_depends_on(
 
 # --- Declared dependencies ------------------------------------------------------------------------
 
-# Known and being fixed: in model exchange the leg's GRF is computed from der(omega1), which
-# depends on F_MT, while ModelStructure lists only theta1 and omega1 for it.
-KNOWN_GAPS = {("leg", "GRF", "F_MT")}
-
-
 def declared_dependencies(extracted):
     """{unknown name: set of known names} of ModelStructure's Outputs and Derivatives."""
     md = extracted.model_description
@@ -493,8 +488,6 @@ def test_every_nonzero_of_the_jacobian_is_a_declared_dependency(request, me_inst
              + (", ".join(unused) or "none")
              + "; undeclared nonzeros: " + (", ".join(f"{u} <- {k}" for _, u, k in sorted(gaps))
                                             or "none"))
-    if gaps and gaps <= KNOWN_GAPS:
-        pytest.xfail(f"known dependency gap, being fixed: {sorted(gaps)}")
     assert not gaps, sorted(gaps)
     assert not unused, unused
 
