@@ -92,3 +92,39 @@ fn a_state_whose_model_disagrees_with_its_phase_is_refused() {
         }
     }
 }
+
+/// fmu_state, crash-66c311a3…: a FootShank state from before initialization with θ̇1 edited
+/// (checksum redone) was accepted, and the state read back was not the one given: before
+/// initialization θ1, θ̇1 and θ̈1 follow the parameters on every read. Such a state is refused,
+/// by both standards' calls; the state as taken is still accepted.
+#[test]
+fn a_state_from_before_initialization_with_another_start_motion_is_refused() {
+    let mut f = Fmu::new(Which::Leg);
+    let (_, st) = f.get_state();
+    let blob = f.serialize(st).unwrap();
+    f.free_state(st);
+    // θ1, θ̇1, θ̈1 are the 20th to 22nd of 24 f64, before two u32, five flags and the checksum.
+    let omega1 = blob.len() - 8 - 5 - 8 - 4 * 8;
+    let theta1 = f64::from_le_bytes(blob[omega1 - 8..omega1].try_into().unwrap());
+    let start = Which::Leg
+        .info()
+        .by_name("theta1_start")
+        .unwrap()
+        .start
+        .unwrap();
+    assert_eq!(theta1, start, "θ1, before θ̇1, is where the layout puts it");
+    let (s, ok) = f.deserialize(&blob);
+    assert_eq!(s, OK);
+    f.free_state(ok);
+    let mut bad = blob.clone();
+    bad[omega1 + 2] ^= 0xd0;
+    reseal(&mut bad);
+    f.clear_log();
+    let (s, st) = f.deserialize(&bad);
+    assert_eq!(s, ERROR);
+    assert!(st.is_null());
+    f.assert_logged(&["the serialized FMU state holds", "omega1"]);
+    let g = dropjump_testkit::fmi3::Fmu3::new(Which::Leg, dropjump_testkit::fmi3::Iface::Cs);
+    assert_eq!(g.deserialize(&bad).0, ERROR, "FMI 3.0");
+    f.reset();
+}

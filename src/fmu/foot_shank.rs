@@ -841,6 +841,15 @@ impl Model for FootShank {
             self.leg
                 .kinematics(self.theta1)
                 .map_err(|_| "the serialized θ1 is outside the geometry".to_string())?;
+        } else {
+            // Before initialization θ1, θ̇1 and θ̈1 are the start its parameters give (every
+            // read makes them so): a state holding others is no state of this FMU.
+            let mut synced = self.clone();
+            synced.sync_before_initialization();
+            let bits = |m: &FootShank| [m.theta1, m.omega1, m.alpha1].map(f64::to_bits);
+            if bits(&synced) != bits(self) {
+                return Err("the serialized FMU state holds theta1, omega1 or der(omega1) other than the start its parameters give before initialization".into());
+            }
         }
         Ok(())
     }
