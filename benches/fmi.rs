@@ -133,19 +133,9 @@ fn fmi3_and_model_exchange(c: &mut Criterion) {
 /// Jacobian does, after new states: issue 19 asks it to cost at most 3 evaluations of the
 /// right-hand side ("set states, get derivatives" above).
 fn jacobian(c: &mut Criterion) {
-    use dropjump_fmu::fmu::musculotendon_unit::interface::vr;
     let m = model_exchange_muscle();
     let mut x = [0.0; 3];
     unsafe { fmi2GetContinuousStates(m, x.as_mut_ptr(), 3) };
-    let unknowns = [vr::DER_LAMBDA_CE, vr::DER_ACTIVATIONSTATE, vr::DER_W_CE];
-    let knowns = [
-        vr::LAMBDA_CE,
-        vr::ACTIVATIONSTATE,
-        vr::W_CE,
-        vr::L_MT,
-        vr::ACTIVATION,
-        vr::EXCITATION,
-    ];
     let mut columns = [[0.0; 3]; 6];
     let mut k = 0u32;
     c.bench_function(
@@ -153,22 +143,7 @@ fn jacobian(c: &mut Criterion) {
         |b| {
             b.iter(|| {
                 k = k.wrapping_add(1);
-                let mut y = x;
-                y[0] += 1e-9 * (k % 64) as f64;
-                let mut s = unsafe { fmi2SetContinuousStates(m, y.as_ptr(), 3) };
-                for (column, known) in columns.iter_mut().zip(&knowns) {
-                    s |= unsafe {
-                        fmi2GetDirectionalDerivative(
-                            m,
-                            unknowns.as_ptr(),
-                            3,
-                            known,
-                            1,
-                            &1.0,
-                            column.as_mut_ptr(),
-                        )
-                    };
-                }
+                let s = workloads::jacobian_after_new_states(m, x, k, &mut columns);
                 black_box((s, columns))
             })
         },

@@ -46,40 +46,17 @@ fn model_exchange_evaluations(n: u32) {
 /// benchmark makes them.
 #[inline(never)]
 fn model_exchange_jacobians(n: u32) {
-    use dropjump_fmu::fmu::musculotendon_unit::interface::vr;
     let m = workloads::model_exchange_muscle();
     let mut x = [0.0; 3];
     unsafe { fmi2GetContinuousStates(m, x.as_mut_ptr(), 3) };
-    let unknowns = [vr::DER_LAMBDA_CE, vr::DER_ACTIVATIONSTATE, vr::DER_W_CE];
-    let knowns = [
-        vr::LAMBDA_CE,
-        vr::ACTIVATIONSTATE,
-        vr::W_CE,
-        vr::L_MT,
-        vr::ACTIVATION,
-        vr::EXCITATION,
-    ];
-    let mut column = [0.0; 3];
+    let mut columns = [[0.0; 3]; 6];
     for k in 0..n {
-        let mut y = x;
-        y[0] += 1e-9 * (k % 64) as f64;
-        assert_eq!(unsafe { fmi2SetContinuousStates(m, y.as_ptr(), 3) }, 0);
-        for known in &knowns {
-            let s = unsafe {
-                fmi2GetDirectionalDerivative(
-                    m,
-                    unknowns.as_ptr(),
-                    3,
-                    known,
-                    1,
-                    &1.0,
-                    column.as_mut_ptr(),
-                )
-            };
-            assert_eq!(s, 0);
-        }
+        assert_eq!(
+            workloads::jacobian_after_new_states(m, x, k, &mut columns),
+            0
+        );
     }
-    black_box(column);
+    black_box(columns);
 }
 
 fn main() {

@@ -37,78 +37,54 @@ trait Master {
 struct M2(Fmu, Option<dropjump_fmu::ffi::fmi2::Fmi2FmuState>);
 struct M3(Fmu3, Option<dropjump_fmu::ffi::fmi3::Fmi3FmuState>);
 
-impl Master for M2 {
-    fn which(&self) -> Which {
-        self.0.which
-    }
-    fn set(&self, vr: &[u32], v: &[f64]) -> i32 {
-        self.0.set_real(vr, v)
-    }
-    fn get(&self, vr: &[u32]) -> (i32, Vec<f64>) {
-        self.0.get_real(vr)
-    }
-    fn set_x(&self, x: &[f64]) -> i32 {
-        self.0.set_states(x)
-    }
-    fn x(&self) -> Vec<f64> {
-        self.0.states().1
-    }
-    fn directional(&self, u: &[u32], k: &[u32], s: &[f64]) -> (i32, Vec<f64>) {
-        self.0.directional(u, k, s)
-    }
-    fn save(&mut self) {
-        if let Some(st) = self.1.take() {
-            self.0.free_state(st);
+/// The same methods of both standards' test masters under their own names.
+macro_rules! master {
+    ($t:ty, $set:ident, $get:ident, $adjoint:expr) => {
+        impl Master for $t {
+            fn which(&self) -> Which {
+                self.0.which
+            }
+            fn set(&self, vr: &[u32], v: &[f64]) -> i32 {
+                self.0.$set(vr, v)
+            }
+            fn get(&self, vr: &[u32]) -> (i32, Vec<f64>) {
+                self.0.$get(vr)
+            }
+            fn set_x(&self, x: &[f64]) -> i32 {
+                self.0.set_states(x)
+            }
+            fn x(&self) -> Vec<f64> {
+                self.0.states().1
+            }
+            fn directional(&self, u: &[u32], k: &[u32], s: &[f64]) -> (i32, Vec<f64>) {
+                self.0.directional(u, k, s)
+            }
+            fn adjoint(&self, u: &[u32], k: &[u32], s: &[f64]) -> Option<(i32, Vec<f64>)> {
+                let adjoint: fn(&$t, &[u32], &[u32], &[f64]) -> Option<(i32, Vec<f64>)> = $adjoint;
+                adjoint(self, u, k, s)
+            }
+            fn save(&mut self) {
+                if let Some(st) = self.1.take() {
+                    self.0.free_state(st);
+                }
+                let (s, st) = self.0.get_state();
+                assert_eq!(s, OK);
+                self.1 = Some(st);
+            }
+            fn restore(&self) {
+                assert_eq!(self.0.set_state(self.1.unwrap()), OK);
+            }
+            fn log(&self) -> Vec<Entry> {
+                self.0.log()
+            }
         }
-        let (s, st) = self.0.get_state();
-        assert_eq!(s, OK);
-        self.1 = Some(st);
-    }
-    fn restore(&self) {
-        assert_eq!(self.0.set_state(self.1.unwrap()), OK);
-    }
-    fn log(&self) -> Vec<Entry> {
-        self.0.log()
-    }
+    };
 }
 
-impl Master for M3 {
-    fn which(&self) -> Which {
-        self.0.which
-    }
-    fn set(&self, vr: &[u32], v: &[f64]) -> i32 {
-        self.0.set_f64(vr, v)
-    }
-    fn get(&self, vr: &[u32]) -> (i32, Vec<f64>) {
-        self.0.get_f64(vr)
-    }
-    fn set_x(&self, x: &[f64]) -> i32 {
-        self.0.set_states(x)
-    }
-    fn x(&self) -> Vec<f64> {
-        self.0.states().1
-    }
-    fn directional(&self, u: &[u32], k: &[u32], s: &[f64]) -> (i32, Vec<f64>) {
-        self.0.directional(u, k, s)
-    }
-    fn adjoint(&self, u: &[u32], k: &[u32], s: &[f64]) -> Option<(i32, Vec<f64>)> {
-        Some(self.0.adjoint(u, k, s))
-    }
-    fn save(&mut self) {
-        if let Some(st) = self.1.take() {
-            self.0.free_state(st);
-        }
-        let (s, st) = self.0.get_state();
-        assert_eq!(s, OK);
-        self.1 = Some(st);
-    }
-    fn restore(&self) {
-        assert_eq!(self.0.set_state(self.1.unwrap()), OK);
-    }
-    fn log(&self) -> Vec<Entry> {
-        self.0.log()
-    }
-}
+master!(M2, set_real, get_real, |_, _, _, _| None);
+master!(M3, set_f64, get_f64, |m, u, k, s| Some(
+    m.0.adjoint(u, k, s)
+));
 
 #[derive(Clone, Copy, PartialEq, Debug)]
 enum Mode {
@@ -698,4 +674,62 @@ fn nothing_depends_instantly_on_an_fmi3_input_derivative() {
             }
         }
     }
+}
+
+/// An activation state the master sets outside its bounds is held at the bound: nothing moves
+/// with it, so its column is 0 (found in review: it was the column inside the bounds).
+#[test]
+fn an_activation_state_held_at_its_bound_has_a_zero_column() {
+    let w = Which::Mtu;
+    let m = me2(w, dynamics);
+    let (unknowns, _) = roles(w, Mode::ContinuousTime, true);
+    let a = w.vr("activationState");
+    let x = m.x();
+    for held in [0.005, 1.08] {
+        assert_eq!(m.set_x(&[x[0], held, x[2]]), OK, "{:?}", m.log());
+        let (s, column) = m.directional(&unknowns, &[a], &[1.0]);
+        assert_eq!(s, OK);
+        assert!(column.iter().all(|&d| d == 0.0), "a = {held}: {column:?}");
+    }
+    assert_eq!(m.set_x(&[x[0], 0.5, x[2]]), OK);
+    let (_, column) = m.directional(&[a], &[a], &[1.0]);
+    assert_eq!(column, [1.0]);
+}
+
+/// Co-simulation that left initialization without a length: the first length set solves the
+/// isometric start anew (and books no work), which the derivatives follow (found in review).
+#[test]
+fn co_simulation_before_the_first_length_follows_the_start() {
+    let mut f = Fmu::new(Which::Mtu);
+    assert_eq!(f.setup(0.0), OK);
+    assert_eq!(f.enter(), OK);
+    assert_eq!(f.exit(), OK);
+    let _ = &mut f;
+    let mut m = M2(f, None);
+    let t = run(&mut m, Mode::Step, false, 60, 14);
+    report("Mtu CS before the first length", &t);
+}
+
+/// Where no isometric start exists the CE stays where it is before initialization ends: the
+/// outputs do not follow the inputs through it (found in review).
+#[test]
+fn initialization_mode_without_a_start_moves_no_ce() {
+    let w = Which::Mtu;
+    let f = Fmu::new_of_type(w, ME);
+    assert_eq!(f.setup(0.0), OK);
+    assert_eq!(f.enter(), OK);
+    assert_eq!(
+        f.set_real(&[w.vr("l_MT"), w.vr("activation")], &[0.36, 0.82]),
+        OK
+    );
+    let lambda_ce = w.vr("lambda_CE");
+    for known in ["l_MT", "activation"] {
+        let (s, d) = f.directional(&[lambda_ce], &[w.vr(known)], &[1.0]);
+        assert_eq!(s, OK);
+        assert_eq!(d, [0.0], "∂lambda_CE/∂{known}");
+    }
+    // Before initialization ends the activation state is the start's, read either way.
+    let (_, a) = f.get_real(&[w.vr("activationState")]);
+    assert_eq!(a[0], f.states().1[1]);
+    assert_eq!(a[0], 0.82);
 }

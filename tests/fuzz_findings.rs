@@ -128,3 +128,34 @@ fn a_state_from_before_initialization_with_another_start_motion_is_refused() {
     assert_eq!(g.deserialize(&bad).0, ERROR, "FMI 3.0");
     f.reset();
 }
+
+/// The complement of the finding above (found in review of its fix): a state taken before
+/// initialization after setters changed the start is the start those values give, and is
+/// accepted back, by both standards.
+#[test]
+fn a_state_from_before_initialization_after_sets_round_trips() {
+    let w = Which::Leg;
+    let f = Fmu::new(w);
+    assert_eq!(
+        f.set_real(
+            &[w.vr("F_MT"), w.vr("theta1_start"), w.vr("m_foot")],
+            &[5000.0, 1.0, 2.5]
+        ),
+        OK
+    );
+    let (_, st) = f.get_state();
+    let blob = f.serialize(st).unwrap();
+    f.free_state(st);
+    let (s, back) = f.deserialize(&blob);
+    assert_eq!(s, OK, "{:?}", f.log());
+    assert_eq!(f.serialize(back).unwrap(), blob);
+    f.free_state(back);
+    let g = dropjump_testkit::fmi3::Fmu3::new(w, dropjump_testkit::fmi3::Iface::Cs);
+    assert_eq!(g.set_f64(&[w.vr("F_MT")], &[5000.0]), OK);
+    let (_, st) = g.get_state();
+    let blob = g.serialize(st).unwrap();
+    g.free_state(st);
+    let (s, back) = g.deserialize(&blob);
+    assert_eq!(s, OK, "{:?}", g.log());
+    g.free_state(back);
+}

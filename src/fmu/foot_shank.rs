@@ -808,8 +808,12 @@ impl Model for FootShank {
         self.initialized
     }
 
+    /// Before initialization θ1, θ̇1 and θ̈1 are written as the next read would make them (the
+    /// start the parameters give), which `read_state` asks of such a state.
     fn write_state(&self, w: &mut state::Writer) {
-        self.clone().fields(w).expect("writing a state cannot fail");
+        let mut synced = self.clone();
+        synced.sync_before_initialization();
+        synced.fields(w).expect("writing a state cannot fail");
     }
 
     fn read_state(&mut self, r: &mut state::Reader) -> Result<(), String> {

@@ -59,6 +59,9 @@ pub struct MusculotendonUnit {
     jump_from: Option<f64>,
     /// The last solved configuration that had an output not finite (see `configuration`).
     unfit: Configuration,
+    /// Model exchange: the master's last activation state was outside its bounds and is held
+    /// at one ([`Model::set_continuous_states`]): it does not move with the master's value.
+    activation_held: bool,
     /// The tangents of unit changes of λ_MT, λ_CE and the activation at a configuration and
     /// parameters: a Jacobian's columns, one directional derivative each, share them.
     tangents: Option<(Configuration, Parameters, [Tangent; 3])>,
@@ -368,7 +371,9 @@ impl MusculotendonUnit {
     fn activation_state(&self) -> f64 {
         match self.unit.activation_dynamics {
             Some(_) => self.unit.activation,
-            None => self.held_activation,
+            None if self.initialized => self.held_activation,
+            // Before initialization ends, the start it will hold (as the states show).
+            None => self.start_activation(),
         }
     }
 
@@ -518,6 +523,7 @@ impl Model for MusculotendonUnit {
             known: None,
             jump_from: None,
             unfit: Configuration::default(),
+            activation_held: false,
             tangents: None,
         }
     }
@@ -826,6 +832,7 @@ impl Model for MusculotendonUnit {
         let dynamics = self.unit.activation_dynamics.is_some();
         // With dynamics the state is the activation the CE uses, held at the floor a_min as
         // a co-simulation step holds it (its rate stops there); without, it is held as set.
+        let given = activation;
         let activation = if dynamics {
             activation.clamp(MIN_ACTIVATION, 1.0)
         } else {
@@ -858,6 +865,7 @@ impl Model for MusculotendonUnit {
         } else {
             self.held_activation = activation;
         }
+        self.activation_held = activation != given;
         self.cache = Some(c);
         self.known = Some((KnownAt::of(&self.unit), c));
         Ok(())
@@ -899,6 +907,13 @@ impl Model for MusculotendonUnit {
                 _ => {}
             }
         }
+        // A state held at its bound does not move with the master's value.
+        if self.activation_held {
+            d_state = 0.0;
+        }
+        // The start is solved anew for the first length a master gives after initialization
+        // (`start_pending`), as it is before initialization ends.
+        let at_start = !self.initialized || self.start_pending;
         let dynamics = self.unit.activation_dynamics;
         // The activation the CE uses: the state a with activation dynamics (once initialized;
         // before, the excitation it starts at), else the input; floored at a_min, where it
@@ -914,19 +929,21 @@ impl Model for MusculotendonUnit {
         } else {
             0.0
         };
-        let d_activation = match (dynamics.is_some(), self.initialized) {
-            (true, true) => d_state,
+        let d_activation = match (dynamics.is_some(), at_start) {
+            (true, false) => d_state,
             _ => d_floored,
         };
         let d_mt = d_length / p.optimal_fiber_length;
         let c = *self.configuration();
-        if !self.initialized {
+        if at_start {
             // The isometric start φ_SE(λ_SE) = a φ_CEL(λ_CE) with the force balance: λ_CE's
-            // change by the implicit function theorem (0 where it rests at λ_CEmin).
+            // change by the implicit function theorem (0 where it rests at λ_CEmin, and where
+            // no start exists: the CE stays where it is).
             let (_, k_se) = SeriesElastic.from_exponential(c.se_exponential);
             let phi_cel = ForceLength.value(c.lambda_ce);
             let slope = c.activation * ForceLength.derivative(c.lambda_ce) - k_se * c.se_per_ce;
-            d_ce = if c.lambda_ce <= ForceLength::roots().0 || slope == 0.0 {
+            let exists = isometric_equilibrium(&p, c.lambda_mt, c.activation).is_ok();
+            d_ce = if !exists || c.lambda_ce <= ForceLength::roots().0 || slope == 0.0 {
                 0.0
             } else {
                 (k_se * c.se_per_mt * d_mt - phi_cel * d_activation) / slope
@@ -948,10 +965,10 @@ impl Model for MusculotendonUnit {
         let activation_rate = match &dynamics {
             Some(d) => {
                 let u = self.unit.excitation.length.clamp(0.0, 1.0);
-                let a = if self.initialized {
-                    self.unit.activation
-                } else {
+                let a = if at_start {
                     c.activation
+                } else {
+                    self.unit.activation
                 };
                 d.rate_tangent(u, a, d_excitation, d_activation)
             }
@@ -982,15 +999,13 @@ impl Model for MusculotendonUnit {
                 vr::E_PE => t.stored.2 * energy,
                 // W_MT = E − E_start − W_CE in model exchange; a length set in step mode
                 // books its jump's work (co-simulation); no work before initialization.
-                vr::W_MT if !self.initialized => 0.0,
+                vr::W_MT if at_start => 0.0,
                 vr::W_MT if self.model_exchange => stored * energy - d_work_ce,
                 vr::W_MT => stored * energy,
                 vr::W_CE => d_work_ce,
-                // Before initialization ends, the start activation with activation dynamics;
-                // without, held at its start value.
+                // Before initialization ends, the start activation.
                 vr::ACTIVATIONSTATE if self.initialized => d_state,
-                vr::ACTIVATIONSTATE if dynamics.is_some() => d_floored,
-                vr::ACTIVATIONSTATE => 0.0,
+                vr::ACTIVATIONSTATE => d_floored,
                 vr::DER_ACTIVATIONSTATE => activation_rate,
                 _ => unreachable!("value reference {r} is checked by the FMI layer"),
             };
@@ -1024,6 +1039,8 @@ impl Model for MusculotendonUnit {
     }
 
     fn read_state(&mut self, r: &mut state::Reader) -> Result<(), String> {
+        // Not part of the state: a restored activation state is the master's own.
+        self.activation_held = false;
         let mut known = [f64::NAN; 2];
         self.fields(r, &mut known)?;
         // The configuration's λ_SE and exponential are both NaN (none known: what the writer

@@ -199,27 +199,45 @@ impl Fmu3 {
     }
     /// fmi3GetDirectionalDerivative: ∂unknowns/∂knowns · seed.
     pub fn directional(&self, unknowns: &[u32], knowns: &[u32], seed: &[f64]) -> (i32, Vec<f64>) {
-        let mut out = vec![f64::from_bits(0x7ff8_dead_beef_0002); unknowns.len()];
-        let s = unsafe {
-            fmi3GetDirectionalDerivative(
-                self.c,
-                unknowns.as_ptr(),
-                unknowns.len(),
-                knowns.as_ptr(),
-                knowns.len(),
-                seed.as_ptr(),
-                seed.len(),
-                out.as_mut_ptr(),
-                out.len(),
-            )
-        };
-        (s, out)
+        self.derivative(
+            fmi3GetDirectionalDerivative,
+            unknowns,
+            knowns,
+            seed,
+            unknowns.len(),
+        )
     }
     /// fmi3GetAdjointDerivative: seedᵀ · ∂unknowns/∂knowns.
     pub fn adjoint(&self, unknowns: &[u32], knowns: &[u32], seed: &[f64]) -> (i32, Vec<f64>) {
-        let mut out = vec![f64::from_bits(0x7ff8_dead_beef_0003); knowns.len()];
+        self.derivative(
+            fmi3GetAdjointDerivative,
+            unknowns,
+            knowns,
+            seed,
+            knowns.len(),
+        )
+    }
+    fn derivative(
+        &self,
+        call: unsafe extern "C" fn(
+            Fmi3Instance,
+            *const u32,
+            usize,
+            *const u32,
+            usize,
+            *const f64,
+            usize,
+            *mut f64,
+            usize,
+        ) -> i32,
+        unknowns: &[u32],
+        knowns: &[u32],
+        seed: &[f64],
+        n_out: usize,
+    ) -> (i32, Vec<f64>) {
+        let mut out = vec![f64::from_bits(0x7ff8_dead_beef_0002); n_out];
         let s = unsafe {
-            fmi3GetAdjointDerivative(
+            call(
                 self.c,
                 unknowns.as_ptr(),
                 unknowns.len(),

@@ -342,3 +342,49 @@ pub fn model_exchange_drop_jump(
     jump.free();
     foot
 }
+
+/// The muscle's model-exchange Jacobian workload: the derivatives' value references, and the
+/// knowns (the states, then the inputs) whose columns a full Jacobian takes.
+pub const JACOBIAN_UNKNOWNS: [u32; 3] = {
+    use musculotendon_unit::interface::vr;
+    [vr::DER_LAMBDA_CE, vr::DER_ACTIVATIONSTATE, vr::DER_W_CE]
+};
+pub const JACOBIAN_KNOWNS: [u32; 6] = {
+    use musculotendon_unit::interface::vr;
+    [
+        vr::LAMBDA_CE,
+        vr::ACTIVATIONSTATE,
+        vr::W_CE,
+        vr::L_MT,
+        vr::ACTIVATION,
+        vr::EXCITATION,
+    ]
+};
+
+/// New states `x` (the first nudged by `k`, so nothing is cached), then the full 3 × 6
+/// Jacobian of the right-hand side, a directional derivative per column, into `columns`;
+/// the statuses or'ed.
+pub fn jacobian_after_new_states(
+    m: Fmi2Component,
+    x: [f64; 3],
+    k: u32,
+    columns: &mut [[f64; 3]; 6],
+) -> i32 {
+    let mut y = x;
+    y[0] += 1e-9 * (k % 64) as f64;
+    let mut s = unsafe { fmi2SetContinuousStates(m, y.as_ptr(), 3) };
+    for (column, known) in columns.iter_mut().zip(&JACOBIAN_KNOWNS) {
+        s |= unsafe {
+            fmi2GetDirectionalDerivative(
+                m,
+                JACOBIAN_UNKNOWNS.as_ptr(),
+                3,
+                known,
+                1,
+                &1.0,
+                column.as_mut_ptr(),
+            )
+        };
+    }
+    s
+}
