@@ -422,15 +422,22 @@ fn optimize(jump: Jump, evaluations: u32, seed: u64) -> Result<(), String> {
 
 /// `--muscle list`: every named set, its values and its source.
 fn muscle_list() -> String {
-    let mut out = String::from(
-        "name             F_iso [N]  l_Mopt [m]  l_T0 [m]  pennation_opt [deg]  v_max (fastest [l_Mopt/s])  tendon strain at F_iso  --scenario physical\n",
+    // The name column as wide as the longest name (gait10dof18musc's groups).
+    let width = muscle_sets::SETS
+        .iter()
+        .map(|m| m.name.chars().count())
+        .max()
+        .unwrap_or(0);
+    let mut out = format!(
+        "{:<width$} F_iso [N]  l_Mopt [m]  l_T0 [m]  pennation_opt [deg]  v_max (fastest [l_Mopt/s])  tendon strain at F_iso  --scenario physical\n",
+        "name"
     );
     for m in &muscle_sets::SETS {
         let strain = m
             .tendon_strain_at_f_iso
             .map_or("not stated".to_string(), |e| format!("{:.1} %", 100.0 * e));
         out += &format!(
-            "{:<16} {:>9.1}  {:>10.4}  {:>8.4}  {:>19.2}  {:>8} ({:>4})            {:<22}  {}\n                 source: {}\n",
+            "{:<width$} {:>9.1}  {:>10.4}  {:>8.4}  {:>19.2}  {:>8} ({:>4})            {:<22}  {}\n{:width$} source: {}\n",
             m.name,
             m.max_isometric_force,
             m.optimal_fiber_length,
@@ -440,6 +447,7 @@ fn muscle_list() -> String {
             m.max_contraction_velocity,
             strain,
             if m.physical { "yes" } else { "no" },
+            "",
             m.source
         );
     }

@@ -224,6 +224,33 @@ fn muscle_list_names_every_set_with_its_source() {
         assert!(entry.contains(source), "{entry}");
     }
     assert!(text.contains("25.00"), "gait2392's 25° pennation: {text}");
+    // The jumper's nine groups, each with its muscle in gait10dof18musc.osim and the file's
+    // max_isometric_force and optimal_fiber_length.
+    for (group, muscle, f_iso, l_mopt) in [
+        ("hamstrings", "hamstrings_r", "2700.0", "0.1090"),
+        ("biceps-femoris-short-head", "bifemsh_r", "804.0", "0.1730"),
+        ("gluteus-maximus", "glut_max_r", "1944.0", "0.1470"),
+        ("iliopsoas", "iliopsoas_r", "2342.0", "0.1000"),
+        ("rectus-femoris", "rect_fem_r", "1169.0", "0.1140"),
+        ("vasti", "vasti_r", "5000.0", "0.0870"),
+        ("gastrocnemius", "gastroc_r", "2500.0", "0.0600"),
+        ("soleus", "soleus_r", "5137.0", "0.0500"),
+        ("tibialis-anterior", "tib_ant_r", "3000.0", "0.0980"),
+    ] {
+        let name = format!("gait10dof18musc-{group}");
+        let lines: Vec<&str> = text.lines().collect();
+        let i = lines
+            .iter()
+            .position(|l| l.split_whitespace().next() == Some(name.as_str()))
+            .unwrap_or_else(|| panic!("{name} missing from {text}"));
+        let row: Vec<&str> = lines[i].split_whitespace().collect();
+        assert_eq!(row[1..3], [f_iso, l_mopt], "{}", lines[i]);
+        assert!(
+            lines[i + 1].contains(&format!("{muscle} in opensim-models")),
+            "{}",
+            lines[i + 1]
+        );
+    }
 }
 
 #[test]

@@ -163,6 +163,18 @@ PUBLISHED_MUSCLE_SETS = {
     # Rajagopal 2016 soleus + gasmed_r + gaslat_r F_iso; thesis Table 2 OpenSim lengths
     "triceps-surae": (6194.8426229508204 + 3115.5147540983598 + 1575.0590163934401,
                       0.08, 0.22, 0.0, 5.0),
+    # The planar jumper's groups: the right leg's muscles of opensim-models
+    # Models/Gait10dof18musc/gait10dof18musc.osim, max_contraction_velocity 10 for all.
+    "gait10dof18musc-hamstrings": (2700.0, 0.109, 0.326, 0.0, 5.0),           # hamstrings_r
+    # bifemsh_r
+    "gait10dof18musc-biceps-femoris-short-head": (804.0, 0.173, 0.089, 0.40142573, 5.0),
+    "gait10dof18musc-gluteus-maximus": (1944.0, 0.147, 0.127, 0.0, 5.0),      # glut_max_r
+    "gait10dof18musc-iliopsoas": (2342.0, 0.1, 0.16, 0.13962634, 5.0),        # iliopsoas_r
+    "gait10dof18musc-rectus-femoris": (1169.0, 0.114, 0.31, 0.08726646, 5.0),  # rect_fem_r
+    "gait10dof18musc-vasti": (5000.0, 0.087, 0.136, 0.05235988, 5.0),         # vasti_r
+    "gait10dof18musc-gastrocnemius": (2500.0, 0.06, 0.39, 0.29670597, 5.0),   # gastroc_r
+    "gait10dof18musc-soleus": (5137.0, 0.05, 0.25, 0.43633231, 5.0),          # soleus_r
+    "gait10dof18musc-tibialis-anterior": (3000.0, 0.098, 0.223, 0.08726646, 5.0),  # tib_ant_r
 }
 
 

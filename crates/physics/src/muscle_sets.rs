@@ -1,6 +1,9 @@
-//! Named parameter sets of m. soleus for the MusculotendonUnit: the thesis' Table 2, the
+//! Named parameter sets for the MusculotendonUnit. Of m. soleus: the thesis' Table 2, the
 //! drop jump's own set, two published sets with pennation from OpenSim's models, and one
-//! unit for the whole triceps surae (the physical drop jump's).
+//! unit for the whole triceps surae (the physical drop jump's). And the nine muscle groups of
+//! OpenSim's gait10dof18musc, the planar jumper's (`gait10dof18musc-GROUP`), whose values are
+//! those of the jumper's own table (`jumper::paths::GROUPS`), so that a group's unit and its
+//! path come from one place.
 //!
 //! A set is the values its source states for the FMU's parameters (`F_iso`, `l_Mopt`,
 //! `l_T0`, `pennation_opt`, `v_max`); the command line applies one with `--muscle NAME`, and
@@ -11,6 +14,8 @@
 //! 3.3 %: the curve has no stiffness parameter to move it (`tendon_strain_at_f_iso` records
 //! what the source states). The sets of OpenSim's models were fitted to OpenSim's curves, so
 //! they give a soleus of the published size, architecture and speed, not OpenSim's muscle.
+
+use crate::jumper::paths::GROUPS;
 
 /// One named set of the muscle-specific parameters.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -60,8 +65,33 @@ impl MuscleSet {
 /// The name of the set the FMU's start values are: the thesis' drop jump.
 pub const DEFAULT: &str = "dropjump";
 
+/// The set of one of the jumper's muscle groups, its values those of `jumper::paths`: `$name`
+/// is `gait10dof18musc-` and the group's name, `$muscle` the file's muscle (both checked
+/// against the group in the tests), `$physical` as `MuscleSet::physical` (measured by
+/// `cli/tests/dropjump.rs`).
+macro_rules! gait10dof18musc {
+    ($group:expr, $name:literal, $muscle:literal, $physical:literal) => {
+        MuscleSet {
+            name: concat!("gait10dof18musc-", $name),
+            source: concat!(
+                "OpenSim gait10dof18musc (Seth; Delp et al. 1990; Anderson & Pandy 1999), ",
+                $muscle,
+                " in opensim-models Models/Gait10dof18musc/gait10dof18musc.osim, the planar \
+                 jumper's group (docs/jumper.md); the Millard (2012) tendon's 4.9 % at F_iso"
+            ),
+            max_isometric_force: GROUPS[$group].max_isometric_force,
+            optimal_fiber_length: GROUPS[$group].optimal_fiber_length,
+            tendon_slack_length: GROUPS[$group].tendon_slack_length,
+            pennation_opt: GROUPS[$group].pennation_opt,
+            max_contraction_velocity: GROUPS[$group].max_contraction_velocity,
+            tendon_strain_at_f_iso: Some(0.049),
+            physical: $physical,
+        }
+    };
+}
+
 /// Every named set; the first is the FMU's default.
-pub const SETS: [MuscleSet; 7] = [
+pub const SETS: [MuscleSet; 16] = [
     MuscleSet {
         name: DEFAULT,
         source: "Stålbom (2008) §5.2: OpenSim's generic soleus with F_iso raised to 7000 N \
@@ -152,7 +182,21 @@ pub const SETS: [MuscleSet; 7] = [
         tendon_strain_at_f_iso: None,
         physical: true,
     },
+    gait10dof18musc!(0, "hamstrings", "hamstrings_r", false),
+    gait10dof18musc!(1, "biceps-femoris-short-head", "bifemsh_r", false),
+    gait10dof18musc!(2, "gluteus-maximus", "glut_max_r", false),
+    // On the thesis' leg in place of the soleus its sizes (2342 N, 0.10 m fibres on a 0.16 m
+    // tendon) happen to land `--scenario physical` inside the published ranges.
+    gait10dof18musc!(3, "iliopsoas", "iliopsoas_r", true),
+    gait10dof18musc!(4, "rectus-femoris", "rect_fem_r", false),
+    gait10dof18musc!(5, "vasti", "vasti_r", false),
+    gait10dof18musc!(6, "gastrocnemius", "gastroc_r", false),
+    gait10dof18musc!(7, "soleus", "soleus_r", false),
+    gait10dof18musc!(8, "tibialis-anterior", "tib_ant_r", false),
 ];
+
+/// The prefix of the jumper's groups' sets.
+pub const GAIT10DOF18MUSC: &str = "gait10dof18musc-";
 
 /// The set of `--scenario physical`: every plantar flexor of the triceps surae in one unit,
 /// as the thesis raised F_iso to 7000 N for the other plantar flexors (§5.2).
@@ -172,6 +216,67 @@ pub fn find(name: &str) -> Result<&'static MuscleSet, String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// docs/jumper.md's table of the file's muscles: (group, file's muscle, F_iso, l_Mopt,
+    /// l_T0, φ_opt, fastest shortening) as the docs print them.
+    fn documented_groups() -> Vec<(String, String, [f64; 5])> {
+        let doc = include_str!("../../../docs/jumper.md");
+        let start = doc
+            .find("| group (`paths::GROUPS`) | file's muscle |")
+            .expect("the muscle table in docs/jumper.md");
+        doc[start..]
+            .lines()
+            .skip(2)
+            .take_while(|l| l.starts_with('|'))
+            .map(|l| {
+                let cells: Vec<&str> = l.split('|').map(str::trim).collect();
+                let value = |i: usize| cells[i].parse::<f64>().expect(l);
+                (
+                    cells[1].to_string(),
+                    cells[2].to_string(),
+                    [value(4), value(5), value(6), value(7), value(8)],
+                )
+            })
+            .collect()
+    }
+
+    #[test]
+    fn each_gait10dof18musc_group_is_a_set_of_the_values_docs_jumper_md_gives_from_the_file() {
+        let documented = documented_groups();
+        assert_eq!(documented.len(), 9);
+        let sets: Vec<&MuscleSet> = SETS
+            .iter()
+            .filter(|s| s.name.starts_with(GAIT10DOF18MUSC))
+            .collect();
+        assert_eq!(sets.len(), documented.len());
+        for (set, (group, muscle, values)) in sets.iter().zip(&documented) {
+            assert_eq!(set.name, format!("{GAIT10DOF18MUSC}{group}"));
+            assert!(
+                set.source.contains(&format!(" {muscle} ")),
+                "{}",
+                set.source
+            );
+            let stated = [
+                set.max_isometric_force,
+                set.optimal_fiber_length,
+                set.tendon_slack_length,
+                set.pennation_opt,
+                set.max_contraction_velocity,
+            ];
+            assert_eq!(stated, *values, "{}", set.name);
+            // v_max 5: the file's 10 l_Mopt/s on the thesis' curve (ending at v_CE = −2).
+            assert_eq!(set.v_max(), 5.0);
+            assert_eq!(set.physical, group == "iliopsoas", "{}", set.name);
+            // The jumper's group is the same record: one home for path and unit.
+            let g = crate::jumper::paths::find(group).unwrap();
+            assert_eq!(g.opensim_name, muscle);
+            assert_eq!(g.max_isometric_force, set.max_isometric_force);
+        }
+        assert_eq!(
+            find("gait10dof18musc-vasti").unwrap().max_isometric_force,
+            5000.0
+        );
+    }
 
     #[test]
     fn names_are_unique_and_an_unknown_name_is_refused_naming_it() {

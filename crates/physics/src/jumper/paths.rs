@@ -38,7 +38,8 @@ const fn on_foot(x: f64, y: f64) -> PathPoint {
 /// One muscle group: its path and the MusculotendonUnit's parameters from the file.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MuscleGroup {
-    /// The group's name here (what a muscle set will be called).
+    /// The group's name here; its muscle set is `gait10dof18musc-NAME` (`muscle_sets`, which
+    /// takes the parameters below from this table).
     pub name: &'static str,
     /// The file's muscle.
     pub opensim_name: &'static str,
