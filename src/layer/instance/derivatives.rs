@@ -6,11 +6,38 @@
 
 use super::*;
 use crate::layer::component::Jacobians;
-use crate::layer::variables::{Causality, Variability};
+use crate::layer::variables::{Causality, ModelInfo, Variability};
 
-/// The value references (below 64: all of this project's) a derivative request may name, as
-/// bit sets: the checks of every request in a few instructions, the messages only for a
-/// refused one.
+/// Whether `v` may be an unknown of a derivative request: a continuous Real output, or in
+/// model exchange a continuous state or state derivative.
+fn is_unknown(info: &ModelInfo, me: bool, v: &Variable) -> bool {
+    continuous_real(v)
+        && (v.causality == Causality::Output
+            || (me && (info.states.contains(&v.vr) || info.derivatives.contains(&v.vr))))
+}
+
+/// Whether `v` may be a known as an input: a continuous Real input.
+fn is_input(v: &Variable) -> bool {
+    continuous_real(v) && v.causality == Causality::Input
+}
+
+/// Whether `v` may be a known as a state (model exchange after initialization).
+fn is_state(info: &ModelInfo, me: bool, v: &Variable) -> bool {
+    me && continuous_real(v) && info.states.contains(&v.vr)
+}
+
+fn continuous_real(v: &Variable) -> bool {
+    v.kind == Kind::Real && v.variability == Variability::Continuous
+}
+
+/// FMI 3.0's input derivatives `der(u)` are inputs of their own; nothing depends on them now.
+fn is_input_derivative(info: &ModelInfo, standard: Standard, vr: u32) -> bool {
+    standard == Standard::Fmi3 && info.derivative_of(vr).is_some()
+}
+
+/// The roles above of the value references below 64 (all of this project's) as bit sets:
+/// the checks of every request in a few instructions; the slow checks, with their messages,
+/// only for a value reference outside them.
 #[derive(Debug, Clone, Copy)]
 pub(super) struct Roles {
     unknowns: u64,
@@ -29,24 +56,13 @@ impl Roles {
             states: 0,
         };
         for v in info.variables {
-            if v.kind != Kind::Real || v.variability != Variability::Continuous {
-                continue;
-            }
-            let state = info.states.contains(&v.vr);
-            if v.causality == Causality::Output
-                || (me && (state || info.derivatives.contains(&v.vr)))
-            {
-                roles.unknowns |= bit(v.vr);
-            }
-            if v.causality == Causality::Input {
-                roles.inputs |= bit(v.vr);
-            }
-            if me && state {
-                roles.states |= bit(v.vr);
-            }
+            let set = |yes: bool| if yes { bit(v.vr) } else { 0 };
+            roles.unknowns |= set(is_unknown(info, me, v));
+            roles.inputs |= set(is_input(v));
+            roles.states |= set(is_state(info, me, v));
         }
-        if standard == Standard::Fmi3 {
-            for &(derivative, _) in info.input_derivatives {
+        for &(derivative, _) in info.input_derivatives {
+            if is_input_derivative(info, standard, derivative) {
                 roles.inputs |= bit(derivative);
             }
         }
@@ -84,7 +100,7 @@ impl<M: Model> Instance<M> {
         role: &str,
     ) -> Result<&'static Variable, Status> {
         match M::info().variable(vr, Kind::Real) {
-            Some(v) if v.variability == Variability::Continuous => Ok(v),
+            Some(v) if continuous_real(v) => Ok(v),
             Some(v) => Err(self.refuse_with(
                 call,
                 format_args!("{role} {} (value reference {vr}) is not continuous", v.name),
@@ -104,12 +120,9 @@ impl<M: Model> Instance<M> {
     #[inline(never)]
     fn check_unknowns(&mut self, call: Call, unknowns: &[u32]) -> Result<(), Status> {
         let me = self.interface == Interface::ModelExchange;
-        let info = M::info();
         for &vr in unknowns {
             let v = self.continuous_real(call, vr, "unknown")?;
-            let ok = v.causality == Causality::Output
-                || (me && (info.states.contains(&vr) || info.derivatives.contains(&vr)));
-            if !ok {
+            if !is_unknown(M::info(), me, v) {
                 return Err(self.refuse_with(
                     call,
                     format_args!(
@@ -133,8 +146,7 @@ impl<M: Model> Instance<M> {
         let states_known =
             self.interface == Interface::ModelExchange && self.phase != Phase::InitializationMode;
         for &vr in knowns {
-            // FMI 3.0's input derivatives `der(u)` are inputs; nothing depends on them now.
-            if self.standard == Standard::Fmi3 && M::info().derivative_of(vr).is_some() {
+            if is_input_derivative(M::info(), self.standard, vr) {
                 continue;
             }
             let v = match M::info().variable(vr, Kind::Real) {
@@ -149,9 +161,7 @@ impl<M: Model> Instance<M> {
                 }
                 _ => self.continuous_real(call, vr, "known")?,
             };
-            let ok =
-                v.causality == Causality::Input || (states_known && M::info().states.contains(&vr));
-            if !ok {
+            if !(is_input(v) || is_state(M::info(), states_known, v)) {
                 return Err(self.refuse_with(
                     call,
                     format_args!(
