@@ -173,20 +173,35 @@ impl Leg {
     /// The MT length of the Appendix's `l_MT` and its derivative dl_MT/dθ1.
     #[inline]
     pub fn mt_length(&self, k: &Kinematics) -> (f64, f64) {
-        let (s, p) = (&self.segments, &self.path);
-        let (l1, l2) = (s.foot_length, s.shank_length);
-        let (a, b) = (p.shank_fraction * l2, p.foot_factor * l1);
-        let (s1, c1, s2, c2) = (k.s1, k.c1, k.s2, k.c2);
-        // sin and cos of θ1 − angle, the heel's direction from the toe.
-        let (sa, ca) = p.angle_sin_cos;
-        let (sh, ch) = (s1 * ca - c1 * sa, c1 * ca + s1 * sa);
-        let x = l1 * c1 + a * c2 - b * ch;
-        let y = l1 * s1 + a * s2 - b * sh;
-        let dx = -l1 * s1 - a * s2 * k.g1 + b * sh;
-        let dy = l1 * c1 + a * c2 * k.g1 - b * ch;
+        let [(x, y), (dx, dy), _] = self.path_vector(k);
         // No overflow or underflow to guard against at leg sizes: sqrt, not the slower hypot.
         let l = (x * x + y * y).sqrt();
         (l, (x * dx + y * dy) / l)
+    }
+
+    /// The muscle path's vector from its origin on the shank to the heel, and its first and
+    /// second θ1-derivatives (the second only for [`Leg::tangent`]; unused, it costs nothing
+    /// inlined).
+    #[inline(always)]
+    fn path_vector(&self, k: &Kinematics) -> [(f64, f64); 3] {
+        let (s, p) = (&self.segments, &self.path);
+        let (l1, l2) = (s.foot_length, s.shank_length);
+        let (a, b) = (p.shank_fraction * l2, p.foot_factor * l1);
+        let (s1, c1, s2, c2, g1, g2) = (k.s1, k.c1, k.s2, k.c2, k.g1, k.g2);
+        // sin and cos of θ1 − angle, the heel's direction from the toe.
+        let (sa, ca) = p.angle_sin_cos;
+        let (sh, ch) = (s1 * ca - c1 * sa, c1 * ca + s1 * sa);
+        [
+            (l1 * c1 + a * c2 - b * ch, l1 * s1 + a * s2 - b * sh),
+            (
+                -l1 * s1 - a * s2 * g1 + b * sh,
+                l1 * c1 + a * c2 * g1 - b * ch,
+            ),
+            (
+                -l1 * c1 - a * (c2 * g1 * g1 + s2 * g2) + b * ch,
+                -l1 * s1 + a * (-s2 * g1 * g1 + c2 * g2) + b * sh,
+            ),
+        ]
     }
 
     /// The points of the leg at `k`: the ankle l_1 from the toe along θ1, the knee l_2 from
@@ -257,6 +272,14 @@ impl Leg {
         ]
     }
 
+    /// Σ m dy/dθ1 over foot, shank and knee mass: G(θ1)/g of Eq. 22, and the rate of the
+    /// masses' vertical momentum per θ̇1.
+    #[inline(always)]
+    fn mass_moment_rate(&self, k: &Kinematics, c: &[(f64, f64, f64); 3]) -> f64 {
+        let s = &self.segments;
+        s.foot_mass * s.foot_com * k.c1 + s.shank_mass * c[1].1 + s.knee_mass * c[2].1
+    }
+
     /// The generalized inertia M(θ1) and the velocity coefficient C(θ1) of Eq. 22, from
     /// the coordinates of [`Leg::coordinates`].
     #[inline(always)]
@@ -290,8 +313,7 @@ impl Leg {
         let s = &self.segments;
         let c = self.coordinates(k);
         let (inertia, coriolis) = self.inertia(k, &c);
-        let gravity = s.gravity
-            * (s.foot_mass * s.foot_com * k.c1 + s.shank_mass * c[1].1 + s.knee_mass * c[2].1);
+        let gravity = s.gravity * self.mass_moment_rate(k, &c);
         let per_inertia = 1.0 / inertia;
         Acceleration {
             free: (-gravity - coriolis * omega * omega) * per_inertia,
@@ -346,8 +368,7 @@ impl Leg {
     pub fn vertical_velocities(&self, k: &Kinematics, omega: f64) -> (f64, f64) {
         let s = &self.segments;
         let c = self.coordinates(k);
-        let momentum_rate =
-            s.foot_mass * s.foot_com * k.c1 + s.shank_mass * c[1].1 + s.knee_mass * c[2].1;
+        let momentum_rate = self.mass_moment_rate(k, &c);
         let mass = s.foot_mass + s.shank_mass + s.knee_mass;
         (c[2].1 * omega, momentum_rate / mass * omega)
     }
@@ -462,6 +483,17 @@ impl Leg {
         -ratio * (dn / (s2 * s2) - 2.0 * n * c2 * g1 / (s2 * s2 * s2))
     }
 
+    /// p‴ of the coordinates of [`Leg::coordinates`] (shank centre x and y, knee y), with
+    /// `g3` = d³θ2/dθ1³.
+    fn third_coordinates(&self, k: &Kinematics, g3: f64) -> [f64; 3] {
+        let s = &self.segments;
+        let (s1, c1, s2, c2, g1, g2) = (k.s1, k.c1, k.s2, k.c2, k.g1, k.g2);
+        let l1 = s.foot_length;
+        let x = |len: f64| l1 * s1 - len * (-s2 * g1 * g1 * g1 + 3.0 * c2 * g1 * g2 + s2 * g3);
+        let y = |len: f64| -l1 * c1 + len * (-c2 * g1 * g1 * g1 - 3.0 * s2 * g1 * g2 + c2 * g3);
+        [x(s.shank_com), y(s.shank_com), y(s.shank_length)]
+    }
+
     /// The [`LegTangent`] at kinematics `k`, θ̇1 = `omega`, force `force` per leg and θ̈1 =
     /// `alpha` (what `ground_reaction_at` is given), for changes `d_theta`, `d_omega`,
     /// `d_force`. With `alpha_follows` the ground reaction's θ̈1 is the equation of motion's
@@ -479,59 +511,26 @@ impl Leg {
         d_force: f64,
     ) -> LegTangent {
         let s = &self.segments;
-        let (s1, c1, s2, c2, g1, g2) = (k.s1, k.c1, k.s2, k.c2, k.g1, k.g2);
+        let (s1, c1, g1, g2) = (k.s1, k.c1, k.g1, k.g2);
         let g3 = self.third_derivative(k);
-        let l1 = s.foot_length;
-        // p′, p″, p‴ of the shank centre's x and y and the knee's y (`coordinates`).
-        let along = |len: f64| {
-            let x = (
-                -l1 * s1 - len * s2 * g1,
-                -l1 * c1 - len * (c2 * g1 * g1 + s2 * g2),
-                l1 * s1 - len * (-s2 * g1 * g1 * g1 + 3.0 * c2 * g1 * g2 + s2 * g3),
-            );
-            let y = (
-                l1 * c1 + len * c2 * g1,
-                -l1 * s1 + len * (-s2 * g1 * g1 + c2 * g2),
-                -l1 * c1 + len * (-c2 * g1 * g1 * g1 - 3.0 * s2 * g1 * g2 + c2 * g3),
-            );
-            (x, y)
-        };
-        let (shank_x, shank_y) = along(s.shank_com);
-        let (_, knee_y) = along(s.shank_length);
-        let parts = [
-            (s.shank_mass, shank_x),
-            (s.shank_mass, shank_y),
-            (s.knee_mass, knee_y),
-        ];
+        // (m, p′, p″) of the shank centre's x and y and the knee's y, and their p‴.
+        let c = self.coordinates(k);
+        let third = self.third_coordinates(k, g3);
         // M = J1 + m1 lc1² + J2 g1² + Σ m p′², C = J2 g1 g2 + Σ m p′ p″ and their θ1-derivatives.
-        let mut inertia =
-            s.foot_inertia + s.foot_mass * s.foot_com * s.foot_com + s.shank_inertia * g1 * g1;
+        let (inertia, coriolis) = self.inertia(k, &c);
         let mut d_inertia = 2.0 * s.shank_inertia * g1 * g2;
-        let mut coriolis = s.shank_inertia * g1 * g2;
         let mut d_coriolis = s.shank_inertia * (g2 * g2 + g1 * g3);
-        for &(m, (p1, p2, p3)) in &parts {
-            inertia += m * p1 * p1;
+        for (&(m, p1, p2), p3) in c.iter().zip(third) {
             d_inertia += 2.0 * m * p1 * p2;
-            coriolis += m * p1 * p2;
             d_coriolis += m * (p2 * p2 + p1 * p3);
         }
-        // G = g (m1 lc1 cos θ1 + m2 y′_shank + m3 y′_knee): the potential's θ1-derivative.
+        // G = g Σ m y′ (foot, shank, knee mass) and its θ1-derivative.
         let foot_moment = s.foot_mass * s.foot_com;
-        let gravity =
-            s.gravity * (foot_moment * c1 + s.shank_mass * shank_y.0 + s.knee_mass * knee_y.0);
-        let d_gravity =
-            s.gravity * (-foot_moment * s1 + s.shank_mass * shank_y.1 + s.knee_mass * knee_y.1);
+        let moment = self.mass_moment_rate(k, &c);
+        let d_moment = -foot_moment * s1 + s.shank_mass * c[1].2 + s.knee_mass * c[2].2;
+        let (gravity, d_gravity) = (s.gravity * moment, s.gravity * d_moment);
         // The muscle path: l, l′, l″ (`mt_length`).
-        let p = &self.path;
-        let (a, b) = (p.shank_fraction * s.shank_length, p.foot_factor * l1);
-        let (sa, ca) = p.angle_sin_cos;
-        let (sh, ch) = (s1 * ca - c1 * sa, c1 * ca + s1 * sa);
-        let x = l1 * c1 + a * c2 - b * ch;
-        let y = l1 * s1 + a * s2 - b * sh;
-        let dx = -l1 * s1 - a * s2 * g1 + b * sh;
-        let dy = l1 * c1 + a * c2 * g1 - b * ch;
-        let ddx = -l1 * c1 - a * (c2 * g1 * g1 + s2 * g2) + b * ch;
-        let ddy = -l1 * s1 + a * (-s2 * g1 * g1 + c2 * g2) + b * sh;
+        let [(x, y), (dx, dy), (ddx, ddy)] = self.path_vector(k);
         let l = (x * x + y * y).sqrt();
         let dl = (x * dx + y * dy) / l;
         let ddl = (dx * dx + dy * dy + x * ddx + y * ddy - dl * dl) / l;
@@ -557,14 +556,13 @@ impl Leg {
             - 2.0 * coriolis * omega * d_omega
             + q * d_force)
             / inertia;
-        // GRF = m1 (lc1 (c1 θ̈ − s1 θ̇²) + g) + Σ m (y′ θ̈ + y″ θ̇² + g) over shank and knee.
+        // GRF = m1 (lc1 (c1 θ̈ − s1 θ̇²) + g) + Σ m (y′ θ̈ + y″ θ̇² + g) over shank and knee:
+        // θ̈ times Σ m y′, θ̇² times its θ1-derivative, and those θ1-derivatives.
         let w2 = omega * omega;
-        let grf_theta = foot_moment * (-s1 * alpha - c1 * w2)
-            + s.shank_mass * (shank_y.1 * alpha + shank_y.2 * w2)
-            + s.knee_mass * (knee_y.1 * alpha + knee_y.2 * w2);
-        let grf_omega =
-            2.0 * omega * (-foot_moment * s1 + s.shank_mass * shank_y.1 + s.knee_mass * knee_y.1);
-        let grf_alpha = foot_moment * c1 + s.shank_mass * shank_y.0 + s.knee_mass * knee_y.0;
+        let grf_theta = d_moment * alpha
+            + (-foot_moment * c1 + s.shank_mass * third[1] + s.knee_mass * third[2]) * w2;
+        let grf_omega = 2.0 * omega * d_moment;
+        let grf_alpha = moment;
         let d_alpha = if alpha_follows { d_accel } else { 0.0 };
         LegTangent {
             theta2: g1 * d_theta,
@@ -575,7 +573,7 @@ impl Leg {
             v_mt: ddl * omega * d_theta + dl * d_omega,
             acceleration: d_accel,
             ground_reaction: grf_theta * d_theta + grf_omega * d_omega + grf_alpha * d_alpha,
-            knee_height: knee_y.0 * d_theta,
+            knee_height: c[2].1 * d_theta,
             kinetic: 0.5 * d_inertia * w2 * d_theta + inertia * omega * d_omega,
             potential: gravity * d_theta,
         }
