@@ -377,13 +377,15 @@ impl MusculotendonUnit {
         }
     }
 
+    /// The excitation input extrapolated by its rate, as the dynamics use it: within [0, 1].
+    fn excitation(&self) -> f64 {
+        self.unit.excitation.length.clamp(0.0, 1.0)
+    }
+
     /// d activationState / dt.
     fn activation_rate(&self) -> f64 {
         match &self.unit.activation_dynamics {
-            Some(d) => d.rate(
-                self.unit.excitation.length.clamp(0.0, 1.0),
-                self.unit.activation,
-            ),
+            Some(d) => d.rate(self.excitation(), self.unit.activation),
             None => 0.0,
         }
     }
@@ -533,8 +535,7 @@ impl Model for MusculotendonUnit {
         match r {
             vr::L_MT => self.unit.input.length,
             vr::ACTIVATION => self.activation_input,
-            // The input extrapolated by its rate, as the dynamics use it: within [0, 1].
-            vr::EXCITATION => self.unit.excitation.length.clamp(0.0, 1.0),
+            vr::EXCITATION => self.excitation(),
             vr::TAU_ACT => self.activation_times.activation_time,
             vr::TAU_DEACT => self.activation_times.deactivation_time,
             vr::PENNATION_OPT => p.optimal_pennation,
@@ -964,7 +965,7 @@ impl Model for MusculotendonUnit {
         let ce_rate = c.lambda_ce_rate(&p);
         let activation_rate = match &dynamics {
             Some(d) => {
-                let u = self.unit.excitation.length.clamp(0.0, 1.0);
+                let u = self.excitation();
                 let a = if at_start {
                     c.activation
                 } else {
