@@ -227,18 +227,24 @@ class ModelExchange:
         self.m.freeInstance()
 
 
-@pytest.fixture
-def me_instance(request):
+def instances(request, kind):
+    """A maker of `kind` instances (ModelExchange or CoSimulation) of a packaged FMU, each
+    freed at the end of the test."""
     made = []
 
     def make(model, fmi, settings):
         extracted = request.getfixturevalue(fixture_name(model, fmi))
-        made.append(ModelExchange(extracted, fmi, settings, model))
+        made.append(kind(extracted, fmi, settings, model))
         return made[-1]
 
     yield make
     for instance in made:
         instance.free()
+
+
+@pytest.fixture
+def me_instance(request):
+    yield from instances(request, ModelExchange)
 
 
 def symbolic_jacobian(model, x, u, extra_knowns):
@@ -557,16 +563,7 @@ class CoSimulation:
 
 @pytest.fixture
 def cs_instance(request):
-    made = []
-
-    def make(model, fmi, settings):
-        extracted = request.getfixturevalue(fixture_name(model, fmi))
-        made.append(CoSimulation(extracted, fmi, settings, model))
-        return made[-1]
-
-    yield make
-    for instance in made:
-        instance.free()
+    yield from instances(request, CoSimulation)
 
 
 def co_simulation_points(model, sym, fmu, rng, measure, n=8):
